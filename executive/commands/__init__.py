@@ -1,0 +1,1 @@
+"""Sub-commands of the executive CLI (see executive/cli.py)."""
