@@ -11,11 +11,9 @@ import argparse
 import importlib
 import sys
 
+from executive.errors import UsageError
+
 COMMANDS = ["run", "replay", "trees", "dataset", "train", "eval", "bench", "doctor"]
-
-
-class UsageError(Exception):
-    """Bad input from the user: printed as one line, exit status 2."""
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,1 @@
+"""Benchmarks: `executive bench <name>` prints JSON (with --json) or a table."""

@@ -1,0 +1,15 @@
+"""`executive bench dataset|planning|latency|unstack|logging`: speed and accuracy, as JSON."""
+
+from executive.commands._dispatch import register_group
+
+BENCHMARKS = {
+    "dataset": "executive.bench.dataset",
+    "planning": "executive.bench.planning",
+    "latency": "executive.bench.latency",
+    "unstack": "executive.bench.unstack",
+    "logging": "executive.bench.logging_overhead",
+}
+
+
+def register(subparsers) -> None:
+    register_group(subparsers, "bench", "run a benchmark and print its results", BENCHMARKS)
