@@ -1,0 +1,39 @@
+"""Parsing helpers for command-line options shared by several commands (errors → UsageError)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from executive.errors import UsageError
+
+
+def parse_range(text: str, option: str) -> tuple[int, int]:
+    """'3:6' → (3, 6); a single number N → (N, N)."""
+    try:
+        lo, _, hi = text.partition(":")
+        lo_i, hi_i = int(lo), int(hi) if hi else int(lo)
+    except ValueError:
+        raise UsageError(f"{option}: expected MIN:MAX with whole numbers, got {text!r}") from None
+    if lo_i < 1:
+        raise UsageError(f"{option}: MIN must be at least 1, got {lo_i}")
+    if lo_i > hi_i:
+        raise UsageError(f"{option}: MIN ({lo_i}) is greater than MAX ({hi_i})")
+    return lo_i, hi_i
+
+
+def positive(value: int, option: str) -> int:
+    if value < 1:
+        raise UsageError(f"{option}: must be at least 1, got {value}")
+    return value
+
+
+def writable_dir(path: str, option: str) -> Path:
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"{option}: cannot create directory {path!r} ({e.strerror})") from None
+    if not os.access(p, os.W_OK):
+        raise UsageError(f"{option}: directory {path!r} is not writable")
+    return p

@@ -1,0 +1,174 @@
+"""Ground-truth grasp rectangles: top-down parallel-jaw grasps derived from each object's geometry.
+
+For every object, candidate closing axes come from its shape (across the narrow side of a box, any
+angle around a standing can or a ball, across a lying cylinder). A candidate is kept only when
+- the object's section along the closing axis fits the open hand with its clearance,
+- nothing covers the object at the grasp centre (a ray from above hits the object first),
+- the two finger footprints, lowered to the grasp height, hit neither neighbours, the object itself
+  nor the table (rays from above through each footprint find the floor under each finger).
+The kept grasp is projected into the image as a grasp-side rectangle (x, y, h, w, θ) whose w is the
+opening before closing and h the pad width. `GraspCandidate` keeps the 3-D grasp for the oracle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+
+from perception.types import GraspRect, wrap_angle_deg
+from robot.gripper_geometry import KG2, GripperGeometry
+from twin.camera import CameraModel
+from twin.objects import MAX_GRASP_WIDTH_M, Shape
+
+RAY_TOP_Z = 1.0
+GRASP_DEPTH_M = 0.02  # how far below the top surface the pad centres go, when the floor allows
+MAX_GRASPS_PER_OBJECT = 8
+
+
+@dataclass(frozen=True)
+class GraspCandidate:
+    center: np.ndarray  # grasp point (base frame), at grasp height
+    top_z: float  # top surface of the object at the centre
+    closing_axis: np.ndarray  # unit, horizontal
+    width_m: float  # the object's section along the closing axis
+    rect: GraspRect
+
+
+def _rotation(q: np.ndarray) -> np.ndarray:
+    return np.asarray(pb.getMatrixFromQuaternion(list(q))).reshape(3, 3)
+
+
+def _horizontal(v: np.ndarray) -> np.ndarray | None:
+    h = np.array([v[0], v[1], 0.0])
+    n = np.linalg.norm(h)
+    return h / n if n > 1e-6 else None
+
+
+def _section(half: np.ndarray, rot: np.ndarray, u: np.ndarray) -> float:
+    """Width of the oriented box along direction u (support width)."""
+    return float(2 * np.sum(half * np.abs(rot.T @ u)))
+
+
+def candidate_axes(
+    shape: Shape, position: np.ndarray, quat: np.ndarray, aabb_center: np.ndarray | None = None
+) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """(centre xy, closing axis u, offset range along v) candidates before any collision check."""
+    rot = _rotation(quat)
+    half = shape.obb_half_extents()
+    center = np.array([position[0], position[1], 0.0])
+    if shape.kind == "mesh" and aabb_center is not None:  # a mesh's origin need not be its middle
+        center = np.array([aabb_center[0], aabb_center[1], 0.0])
+    out: list[tuple[np.ndarray, np.ndarray, float]] = []
+    upright = abs(rot[2, 2]) > 0.8
+    if shape.kind == "sphere" or (shape.is_round and upright):
+        base = 0.0
+        if shape.kind == "mug":  # close across the body, away from the handle's axis
+            hx = _horizontal(rot[:, 0])
+            base = float(np.arctan2(hx[1], hx[0])) + np.pi / 2 if hx is not None else 0.0
+            angles = [base + d for d in np.deg2rad([-30, 0, 30])]
+        else:
+            angles = [base + a for a in np.deg2rad(np.arange(0, 180, 30))]
+        for a in angles:
+            out.append((center, np.array([np.cos(a), np.sin(a), 0.0]), 0.0))
+        return out
+    axes = [(_horizontal(rot[:, k]), k) for k in range(3)]
+    axes = [(u, k) for u, k in axes if u is not None]
+    # The two most horizontal body axes span the grasp plane.
+    axes.sort(key=lambda uk: -np.linalg.norm(rot[:2, uk[1]]))
+    for u, _ in axes[:2]:
+        v = np.array([-u[1], u[0], 0.0])
+        along = _section(half, rot, v)
+        out.append((center, u, max(0.0, along / 2 - KG2.pad_width_m / 2 - 0.006)))
+    return out
+
+
+def _ray_hits(client: int, starts: np.ndarray, ends: np.ndarray) -> list[tuple[int, float]]:
+    res = pb.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=client)
+    return [(r[0], r[3][2]) for r in res]
+
+
+def _footprint_points(center: np.ndarray, u: np.ndarray, v: np.ndarray, g: GripperGeometry) -> np.ndarray:
+    pts = []
+    for a in (-0.45, 0.0, 0.45):
+        for b in (-0.45, 0.0, 0.45):
+            pts.append(center + u * a * g.pad_thickness_m + v * b * g.pad_width_m)
+    return np.asarray(pts)
+
+
+def grasps_for_object(
+    client: int,
+    body: int,
+    shape: Shape,
+    camera: CameraModel,
+    table_body: int,
+    rng: np.random.Generator,
+    g: GripperGeometry = KG2,
+) -> list[GraspCandidate]:
+    position, quat = (np.asarray(x) for x in pb.getBasePositionAndOrientation(body, physicsClientId=client))
+    rot = _rotation(quat)
+    half = shape.obb_half_extents()
+    kept: list[GraspCandidate] = []
+    lo, hi = pb.getAABB(body, physicsClientId=client)
+    aabb_center = (np.asarray(lo) + np.asarray(hi)) / 2
+    for center, u, offset_range in candidate_axes(shape, position, quat, aabb_center):
+        width = _section(half, rot, u) if not (shape.is_round and abs(rot[2, 2]) > 0.8) else 2 * shape.radius
+        if shape.kind == "sphere":
+            width = 2 * shape.radius
+        if width > MAX_GRASP_WIDTH_M:
+            continue
+        v = np.array([-u[1], u[0], 0.0])
+        offsets = [0.0] if offset_range < 0.004 else [-offset_range, 0.0, offset_range]
+        for off in offsets:
+            c = center + v * off
+            hit_body, top_z = _ray_hits(client, np.array([[c[0], c[1], RAY_TOP_Z]]), np.array([[c[0], c[1], -0.1]]))[0]
+            if hit_body != body:
+                continue  # something lies on the object here, or the section misses it
+            finger_offset = width / 2 + g.clearance_m + g.pad_thickness_m / 2
+            floor = -np.inf
+            blocked = False
+            for side in (-1.0, 1.0):
+                pts = _footprint_points(c + side * finger_offset * u, u, v, g)
+                starts = pts.copy()
+                starts[:, 2] = RAY_TOP_Z
+                ends = pts.copy()
+                ends[:, 2] = -0.1
+                for b, z in _ray_hits(client, starts, ends):
+                    if b == body:
+                        blocked = True
+                    if b >= 0:
+                        floor = max(floor, z)
+            if blocked:
+                continue
+            grasp_z = max(top_z - GRASP_DEPTH_M, floor + g.pad_below_ee_m + g.min_floor_gap_m)
+            if grasp_z > top_z - 0.006 or width + 2 * g.clearance_m > g.max_opening_m:
+                continue
+            rect = project_grasp(camera, np.array([c[0], c[1], top_z]), u, width + 2 * g.clearance_m, g.pad_width_m)
+            if rect is None:
+                continue
+            kept.append(GraspCandidate(np.array([c[0], c[1], grasp_z]), float(top_z), u, float(width), rect))
+    if len(kept) > MAX_GRASPS_PER_OBJECT:
+        pick = rng.choice(len(kept), MAX_GRASPS_PER_OBJECT, replace=False)
+        kept = [kept[i] for i in sorted(pick)]
+    return kept
+
+
+def project_grasp(camera: CameraModel, top: np.ndarray, u: np.ndarray, opening: float, pad_width: float) -> GraspRect | None:
+    """Project a 3-D grasp (centre on the top surface, closing axis u) into a grasp-side rectangle."""
+    t_cb = np.linalg.inv(camera.T_base_camera())
+    k = camera.intrinsics
+    v = np.array([-u[1], u[0], 0.0])
+
+    def px(p: np.ndarray) -> np.ndarray:
+        q = t_cb[:3, :3] @ p + t_cb[:3, 3]
+        return np.array(k.project(q))
+
+    c = px(top)
+    a, b = px(top - u * opening / 2), px(top + u * opening / 2)
+    s1, s2 = px(top - v * pad_width / 2), px(top + v * pad_width / 2)
+    if not (0 <= c[0] < k.width and 0 <= c[1] < k.height):
+        return None
+    d = b - a
+    theta = wrap_angle_deg(float(np.degrees(np.arctan2(d[1], d[0]))))
+    return GraspRect(float(c[0]), float(c[1]), float(np.linalg.norm(s2 - s1)), float(np.linalg.norm(d)), theta)
