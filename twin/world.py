@@ -49,6 +49,7 @@ class World:
         pb.setPhysicsEngineParameter(numSolverIterations=80, deterministicOverlappingPairs=1, **self._kw)
         self.time = 0.0
         self.objects: list[WorldObject] = []
+        self.step_hooks: list = []  # called with the time before every physics step (motor control)
         self.table = self._build_table()
         self.tray = self._build_tray()
         self.arm = -1
@@ -123,8 +124,10 @@ class World:
     # -- time -----------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
         for _ in range(n):
+            for hook in self.step_hooks:
+                hook(self.time)
             pb.stepSimulation(**self._kw)
-        self.time += n * DT
+            self.time += DT
 
     def settle(self, max_seconds: float = 2.0, lin_tol: float = 0.005, ang_tol: float = 0.05) -> float:
         """Step until every object is at rest (or the time runs out); returns the seconds simulated."""

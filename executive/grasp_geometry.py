@@ -1,0 +1,123 @@
+"""From an image grasp rectangle to a 3-D grasp: rectangle + depth + intrinsics + camera pose.
+
+The depth frame becomes a height map of points in the base frame. The rectangle's centre pixel gives
+the top surface under the grasp; its closing axis, intersected with the horizontal plane through that
+point, gives the closing direction and the opening. The points under each finger's footprint give the
+floor the finger must stay above, which sets how deep the hand may go — the same rule the twin's
+label generator uses, so a good rectangle gives a grasp that fits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from perception.types import GraspRect
+from robot.grasp_pose import top_down_grasp
+from robot.gripper_geometry import KG2, GripperGeometry
+from robot.types import Pose, RGBDFrame
+
+GRASP_DEPTH_M = 0.02  # pads' reference point this far under the top surface when the floor allows
+MIN_PAD_OVERLAP_M = 0.006
+
+
+@dataclass(frozen=True)
+class GraspPose3D:
+    ok: bool
+    reason: str
+    pose: Pose | None = None
+    center: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    yaw_rad: float = 0.0
+    opening_m: float = 0.0
+    top_z: float = 0.0
+    floor_z: float = 0.0
+
+
+def points_in_base(frame: RGBDFrame, stride: int = 2) -> np.ndarray:
+    """Deproject every `stride`-th valid depth pixel into the base frame: (N, 3)."""
+    k = frame.intrinsics
+    d = frame.depth_m[::stride, ::stride]
+    v, u = np.mgrid[0 : frame.depth_m.shape[0] : stride, 0 : frame.depth_m.shape[1] : stride]
+    valid = d > 0
+    z = d[valid]
+    x = (u[valid] - k.cx) / k.fx * z
+    y = (v[valid] - k.cy) / k.fy * z
+    pts = np.stack([x, y, z], axis=1)
+    t = frame.T_base_camera
+    return pts @ t[:3, :3].T + t[:3, 3]
+
+
+def _ray_to_plane(frame: RGBDFrame, u: float, v: float, z_plane: float) -> np.ndarray | None:
+    k = frame.intrinsics
+    t = frame.T_base_camera
+    d = t[:3, :3] @ np.array([(u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0])
+    o = t[:3, 3]
+    if abs(d[2]) < 1e-9:
+        return None
+    s = (z_plane - o[2]) / d[2]
+    return o + s * d if s > 0 else None
+
+
+def _center_depth(frame: RGBDFrame, u: float, v: float, radius: int = 2) -> float:
+    h, w = frame.depth_m.shape
+    ui, vi = int(round(u)), int(round(v))
+    patch = frame.depth_m[max(0, vi - radius) : min(h, vi + radius + 1), max(0, ui - radius) : min(w, ui + radius + 1)]
+    good = patch[patch > 0]
+    return float(np.median(good)) if good.size else 0.0
+
+
+def grasp_pose_from_rect(
+    rect: GraspRect,
+    frame: RGBDFrame,
+    cloud: np.ndarray | None = None,
+    gripper: GripperGeometry = KG2,
+) -> GraspPose3D:
+    """The top-down grasp pose for a rectangle, or ok=False with the reason it does not fit."""
+    k = frame.intrinsics
+    if not (0 <= rect.cx < k.width and 0 <= rect.cy < k.height):
+        return GraspPose3D(False, f"rectangle centre ({rect.cx:.0f}, {rect.cy:.0f}) is outside the image")
+    depth = _center_depth(frame, rect.cx, rect.cy)
+    if depth <= 0:
+        return GraspPose3D(False, "no depth reading at the rectangle centre")
+    top = frame.T_base_camera[:3, :3] @ k.deproject(rect.cx, rect.cy, depth) + frame.T_base_camera[:3, 3]
+    t = np.deg2rad(rect.theta_deg)
+    du, dv = np.cos(t) * rect.w / 2, np.sin(t) * rect.w / 2
+    a = _ray_to_plane(frame, rect.cx - du, rect.cy - dv, top[2])
+    b = _ray_to_plane(frame, rect.cx + du, rect.cy + dv, top[2])
+    if a is None or b is None:
+        return GraspPose3D(False, "the closing axis does not meet the table plane")
+    axis = b - a
+    axis[2] = 0.0
+    opening = float(np.linalg.norm(axis))
+    if opening < 1e-4:
+        return GraspPose3D(False, "degenerate rectangle (zero opening)")
+    axis /= opening
+    if opening > gripper.max_opening_m:
+        return GraspPose3D(False, f"needs an opening of {opening * 1000:.0f} mm > {gripper.max_opening_m * 1000:.0f} mm")
+    cloud = points_in_base(frame) if cloud is None else cloud
+    side = np.array([-axis[1], axis[0], 0.0])
+    floor = -np.inf
+    for sign in (-1.0, 1.0):
+        finger = top + sign * axis * (opening / 2 + gripper.pad_thickness_m / 2)
+        rel = cloud[:, :2] - finger[:2]
+        along = np.abs(rel @ axis[:2]) <= gripper.pad_thickness_m / 2 + 0.002
+        across = np.abs(rel @ side[:2]) <= gripper.pad_width_m / 2 + 0.002
+        under = cloud[along & across]
+        if under.size:
+            floor = max(floor, float(under[:, 2].max()))
+    floor = max(floor, 0.0)  # the table
+    grasp_z = max(top[2] - GRASP_DEPTH_M, floor + gripper.pad_below_ee_m + gripper.min_floor_gap_m)
+    yaw = float(np.arctan2(axis[1], axis[0]))
+    center = (float(top[0]), float(top[1]), float(grasp_z))
+    if grasp_z > top[2] - MIN_PAD_OVERLAP_M:
+        return GraspPose3D(
+            False,
+            f"fingers would land on something {floor:.3f} m high, too close to the top ({top[2]:.3f} m)",
+            center=center,
+            yaw_rad=yaw,
+            opening_m=opening,
+            top_z=float(top[2]),
+            floor_z=floor,
+        )
+    return GraspPose3D(True, "ok", top_down_grasp(center, yaw), center, yaw, opening, float(top[2]), floor)

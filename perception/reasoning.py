@@ -1,0 +1,137 @@
+"""Secure-grasp reasoning (paper §3.1, §4.5): which objects may be picked, and with which grasp.
+
+The adjacency matrix holds P(i rests on j). An edge i→j is decided with the paper's rule:
+P(i→j) > threshold and P(i→j) > P(j→i). Powers of the decided matrix find the objects at the top of
+the stack: if A^n is all zero, the objects i with a 1 in row i of A^(n−1) sit at the top of the
+longest chains and are safe to grasp; if A is all zero, every object is. An object is "uncovered"
+when no decided edge points at it; the power rule's answer is always a subset of those.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from perception.types import Detection, GraspRect
+
+
+def decide_edges(p: np.ndarray, threshold: float = 0.5) -> np.ndarray:
+    """Binary adjacency from probabilities with the paper's decision rule; the diagonal is ignored."""
+    p = np.asarray(p, dtype=np.float64)
+    a = (p > threshold) & (p > p.T)
+    np.fill_diagonal(a, False)
+    return a.astype(np.int64)
+
+
+def uncovered(a: np.ndarray) -> list[int]:
+    """Objects nothing rests on (column j of A has no edge)."""
+    a = np.asarray(a)
+    return [j for j in range(len(a)) if not a[:, j].any()]
+
+
+def power_rule_candidates(a: np.ndarray) -> list[int]:
+    """The paper's rule: the tops of the longest chains, found with matrix powers."""
+    a = np.asarray(a, dtype=np.int64)
+    n = len(a)
+    if n == 0:
+        return []
+    if not a.any():
+        return list(range(n))
+    prev = a.copy()
+    for _ in range(n):
+        nxt = np.minimum(prev @ a, 1)
+        if not nxt.any():
+            return [i for i in range(n) if prev[i].any()]
+        prev = nxt
+    # A cycle (impossible physically, possible in a prediction): fall back to the uncovered objects.
+    return uncovered(a)
+
+
+@dataclass(frozen=True)
+class TargetChoice:
+    """The chosen object and why: every candidate with its score and the reason it was (not) picked."""
+
+    target: int | None
+    candidates: list[int]
+    scores: dict[int, float]
+    reasons: dict[int, str]
+
+
+def select_secure_target(
+    detections: list[Detection],
+    p: np.ndarray,
+    edge_threshold: float = 0.5,
+    cover_threshold: float = 0.5,
+    rule: str = "power",
+    exclude: tuple[int, ...] = (),
+) -> TargetChoice:
+    """Pick an object nothing rests on.
+
+    - `cover_threshold`: an object counts as covered when any P(k→i) exceeds it (≤ 0.5 is stricter than
+      the paper's rule and trades clearing speed for safety).
+    - `rule`: "power" ranks the tops of the longest chains first (paper §3.1), "uncovered" any uncovered
+      object; ties are broken by the detection score, then by the index (deterministic).
+    - `exclude`: objects already tried and failed this round.
+    """
+    n = len(detections)
+    p = np.asarray(p, dtype=np.float64).reshape(n, n)
+    a = decide_edges(p, edge_threshold)
+    p_cover = p.copy()
+    np.fill_diagonal(p_cover, 0.0)
+    covered_by = p_cover.max(axis=0) if n else np.zeros(0)
+    tops = set(power_rule_candidates(a)) if rule == "power" else set(uncovered(a))
+    reasons: dict[int, str] = {}
+    scores: dict[int, float] = {}
+    candidates: list[int] = []
+    for i in range(n):
+        scores[i] = float(detections[i].score * (1.0 - covered_by[i]))
+        if i in exclude:
+            reasons[i] = "tried already"
+        elif a[:, i].any() or covered_by[i] > cover_threshold:
+            on_top = [k for k in range(n) if a[k, i] or p_cover[k, i] > cover_threshold]
+            reasons[i] = f"covered by {on_top} (max P={covered_by[i]:.2f})"
+        else:
+            candidates.append(i)
+            reasons[i] = "top of a chain" if i in tops else "uncovered"
+    ranked = sorted(candidates, key=lambda i: (i not in tops, -detections[i].score, i))
+    return TargetChoice(ranked[0] if ranked else None, ranked, scores, reasons)
+
+
+def box_rect_overlap(box_xyxy: tuple[float, float, float, float], rect: GraspRect) -> float:
+    """K(o, g) = area(o ∩ g) / area(g), the share of the grasp rectangle inside the object's box."""
+    import cv2
+
+    poly = rect.corners().astype(np.float32)
+    area = float(cv2.contourArea(poly))
+    if area <= 0:
+        return 0.0
+    x1, y1, x2, y2 = box_xyxy
+    box = np.array([[x1, y1], [x2, y1], [x2, y2], [x1, y2]], dtype=np.float32)
+    inter, _ = cv2.intersectConvexConvex(poly, box)
+    return float(inter) / area
+
+
+@dataclass(frozen=True)
+class GraspChoice:
+    grasp: int | None
+    ranked: list[int]  # associated grasps, best first
+    overlaps: dict[int, float]
+    distances: dict[int, float]
+
+
+def select_grasp(
+    box_xyxy: tuple[float, float, float, float],
+    grasps: list[GraspRect],
+    min_overlap: float = 0.5,
+    exclude: tuple[int, ...] = (),
+) -> GraspChoice:
+    """§4.5: grasps with K(o, g) > min_overlap belong to the object; the one nearest its box centre wins."""
+    cx, cy = (box_xyxy[0] + box_xyxy[2]) / 2, (box_xyxy[1] + box_xyxy[3]) / 2
+    overlaps = {k: box_rect_overlap(box_xyxy, g) for k, g in enumerate(grasps)}
+    distances = {k: float(np.hypot(g.cx - cx, g.cy - cy)) for k, g in enumerate(grasps)}
+    ranked = sorted(
+        (k for k in overlaps if overlaps[k] > min_overlap and k not in exclude),
+        key=lambda k: (distances[k], -grasps[k].score, k),
+    )
+    return GraspChoice(ranked[0] if ranked else None, ranked, overlaps, distances)

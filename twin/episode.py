@@ -1,0 +1,170 @@
+"""One seeded unstacking episode in the twin: the pile, the arm at its observe pose, the backend,
+and the ground truth the oracle tree and the scoring use (never the learned policy).
+
+Safety scoring: a pick is *insecure* when, while it lasts, any other object moves more than 2 cm or
+tips over by more than 20° (`PickMonitor`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as pb
+
+from perception.types import Detection, GraspRect, StackGraph
+from twin.backend import OBSERVE_Q, TwinBackend
+from twin.camera import CameraModel, Lighting
+from twin.grasps import grasps_for_object
+from twin.ground_truth import masks_and_boxes, support_adjacency
+from twin.randomize import load_textures
+from twin.scene import MIN_VISIBLE_PIXELS, PileConfig, build_pile
+from twin.world import PILE_CENTER, World, WorldObject
+
+INSECURE_MOVE_M = 0.02
+INSECURE_TILT_RAD = np.deg2rad(20.0)
+
+
+def _tilt_between(q0: np.ndarray, q1: np.ndarray) -> float:
+    """Angle between the body z axes of two orientations (how far an object tipped)."""
+    z0 = np.asarray(pb.getMatrixFromQuaternion(list(q0))).reshape(3, 3)[:, 2]
+    z1 = np.asarray(pb.getMatrixFromQuaternion(list(q1))).reshape(3, 3)[:, 2]
+    return float(np.arccos(np.clip(z0 @ z1, -1.0, 1.0)))
+
+
+@dataclass
+class PickRecord:
+    target_index: int | None
+    disturbed: dict[int, tuple[float, float]] = field(default_factory=dict)  # index → (move m, tilt rad)
+
+    @property
+    def insecure(self) -> bool:
+        return any(m > INSECURE_MOVE_M or t > INSECURE_TILT_RAD for m, t in self.disturbed.values())
+
+
+class PickMonitor:
+    """Watches every object but the grasped one from the start of a pick to its end."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self._start: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._record: PickRecord | None = None
+
+    @property
+    def active(self) -> bool:
+        return self._record is not None
+
+    def begin(self, target_index: int | None) -> None:
+        self._record = PickRecord(target_index)
+        self._start = {o.index: self.world.pose(o.body) for o in self.world.objects if o.index != target_index}
+
+    def observe(self) -> None:
+        if self._record is None:
+            return
+        target = self._record.target_index
+        for o in self.world.objects:
+            if o.index == target or o.index not in self._start:
+                continue
+            if self.world.in_tray(o.body):
+                continue  # carried along by the gripper and dropped: the pick's own doing, scored by the target
+            p0, q0 = self._start[o.index]
+            p, q = self.world.pose(o.body)
+            move, tilt = float(np.linalg.norm(p - p0)), _tilt_between(q0, q)
+            old = self._record.disturbed.get(o.index, (0.0, 0.0))
+            self._record.disturbed[o.index] = (max(old[0], move), max(old[1], tilt))
+
+    def end(self) -> PickRecord | None:
+        self.observe()
+        record, self._record = self._record, None
+        return record
+
+
+class TwinEpisode:
+    """A world with a seeded pile and the arm ready, its backend, and its ground truth."""
+
+    def __init__(
+        self,
+        seed: int,
+        objects: tuple[int, int] = (3, 5),
+        gui: bool = False,
+        split: str = "iw-test",
+        camera: CameraModel | None = None,
+    ) -> None:
+        self.seed = seed
+        self.world = World(gui=gui, with_arm=True)
+        textures = load_textures(self.world.client)
+        base_camera = camera or CameraModel()
+        self.backend = TwinBackend(self.world, base_camera, Lighting(), seed)
+        # The arm holds its observe pose (motors on) while the pile is dropped and settles.
+        self.backend.arm.reset(OBSERVE_Q)
+        self.backend.gripper.open()
+        self.pile = build_pile(self.world, seed, PileConfig(objects=objects, split=split), textures, base_camera)
+        self.backend.camera.model = self.pile.appearance.camera
+        self.backend.camera.lighting = self.pile.appearance.lighting
+        self.backend.clock.advance(0.25)
+        self.initial_objects = len(self.world.objects)
+        self.monitor = PickMonitor(self.world)
+        self._rng = np.random.default_rng(seed + 17)
+
+    # -- ground truth -------------------------------------------------------------------------
+    def pile_objects(self) -> list[WorldObject]:
+        """Objects still on the table in the pile area (not in the tray, not fallen off)."""
+        out = []
+        for o in self.world.objects:
+            p, _ = self.world.pose(o.body)
+            if self.world.in_tray(o.body) or p[2] < -0.05:
+                continue
+            if np.linalg.norm(p[:2] - PILE_CENTER[:2]) < 0.35:
+                out.append(o)
+        return out
+
+    def removed_count(self) -> int:
+        return sum(self.world.in_tray(o.body) for o in self.world.objects)
+
+    def fallen_off(self) -> list[WorldObject]:
+        return [o for o in self.world.objects if self.world.pose(o.body)[0][2] < -0.05]
+
+    def cleared(self) -> bool:
+        return not self.pile_objects()
+
+    def ground_truth_stack(self, segmentation: np.ndarray) -> tuple[StackGraph, list[int]]:
+        """Detections from the segmentation of the last frame and contact adjacency; also the object
+        index of each detection."""
+        objs = self.pile_objects()
+        _, boxes, counts = masks_and_boxes(segmentation, [o.body for o in objs])
+        keep = [k for k, c in enumerate(counts) if c >= MIN_VISIBLE_PIXELS]
+        self.world.step(1)  # fresh contacts
+        adj = support_adjacency(self.world.client, [objs[k].body for k in keep])
+        dets = [
+            Detection(tuple(boxes[k]), objs[k].spec.category, 1.0, object_id=n) for n, k in enumerate(keep)
+        ]
+        return StackGraph(dets, adj.astype(float)), [objs[k].index for k in keep]
+
+    def ground_truth_grasps(self) -> list[GraspRect]:
+        rects: list[GraspRect] = []
+        camera = self.backend.camera.model
+        for o in self.pile_objects():
+            for c in grasps_for_object(self.world.client, o.body, o.spec.shape, camera, self.world.table, self._rng):
+                rects.append(c.rect)
+        return rects
+
+    def object_states(self) -> list[dict]:
+        """Every object's pose, category and size, for logs (the 3-D scene panel)."""
+        out = []
+        for o in self.world.objects:
+            p, q = self.world.pose(o.body)
+            out.append(
+                {
+                    "index": o.index,
+                    "category": o.spec.category,
+                    "kind": o.spec.shape.kind,
+                    "half_extents": [float(x) for x in o.spec.shape.obb_half_extents()],
+                    "position": [float(x) for x in p],
+                    "quaternion": [float(x) for x in q],
+                    "rgba": list(o.spec.rgba),
+                }
+            )
+        return out
+
+    def close(self) -> None:
+        self.world.close()
