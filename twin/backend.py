@@ -149,24 +149,27 @@ class TwinGripper:
         jm = _joint_map(world)
         self.joints = [jm[n] for n in FINGER_JOINTS]
         self._target = 0.0
+        self._command = 0.0
         self._force = 20.0
         for j in self.joints:
             pb.changeDynamics(world.arm, j, lateralFriction=friction, spinningFriction=0.01, physicsClientId=world.client)
         clock.on_step(self._control)
 
     def _control(self, _t: float) -> None:
+        # The hand's speed limit: the commanded position walks towards the target at FINGER_SPEED_M_S
+        # (PyBullet's maxJointVelocity would limit every joint of the arm, not just the fingers).
+        step = FINGER_SPEED_M_S * DT
+        self._command = float(np.clip(self._target, self._command - step, self._command + step))
         pb.setJointMotorControlArray(
             self.world.arm,
             self.joints,
             pb.POSITION_CONTROL,
-            targetPositions=[self._target] * 2,
+            targetPositions=[self._command] * 2,
             forces=[self._force] * 2,
             positionGains=[0.3] * 2,
             targetVelocities=[0.0] * 2,
             physicsClientId=self.world.client,
         )
-        for j in self.joints:  # the finger speed limit of the hand
-            pb.changeDynamics(self.world.arm, j, maxJointVelocity=FINGER_SPEED_M_S, physicsClientId=self.world.client)
 
     def open(self) -> None:
         self._target, self._force = 0.0, 20.0
@@ -186,8 +189,8 @@ class TwinGripper:
         return bool(np.any(np.abs(self.finger_velocities()) > 1e-3))
 
     def is_holding(self) -> bool:
-        closed_on_something = self._target > 0 and float(np.sum(self.finger_positions())) < 2 * FINGER_CLOSED_M - 0.004
-        return bool(closed_on_something and not self.is_moving())
+        """Closed on something: commanded shut, yet the fingers stopped at least 4 mm short of closed."""
+        return bool(self._target > 0 and float(np.sum(self.finger_positions())) < 2 * FINGER_CLOSED_M - 0.004)
 
 
 class TwinCamera:

@@ -45,8 +45,10 @@ class PickRecord:
 class PickMonitor:
     """Watches every object but the grasped one from the start of a pick to its end."""
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, finger_links: tuple[int, ...] = ()) -> None:
         self.world = world
+        self.finger_links = finger_links
+        self._handled: set[int] = set()
         self._start: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._record: PickRecord | None = None
 
@@ -54,19 +56,27 @@ class PickMonitor:
     def active(self) -> bool:
         return self._record is not None
 
-    def begin(self, target_index: int | None) -> None:
+    def begin(self, target_index: int | None = None) -> None:
+        """Start watching; the picked object is recognised as the one the fingers touch."""
         self._record = PickRecord(target_index)
-        self._start = {o.index: self.world.pose(o.body) for o in self.world.objects if o.index != target_index}
+        self._handled: set[int] = set()
+        self._start = {o.index: self.world.pose(o.body) for o in self.world.objects}
+
+    def _touches_fingers(self, body: int) -> bool:
+        kw = {"physicsClientId": self.world.client}
+        return any(pb.getContactPoints(self.world.arm, body, linkIndexA=link, **kw) for link in self.finger_links)
 
     def observe(self) -> None:
         if self._record is None:
             return
-        target = self._record.target_index
         for o in self.world.objects:
-            if o.index == target or o.index not in self._start:
+            if o.index in self._handled or o.index not in self._start:
                 continue
-            if self.world.in_tray(o.body):
-                continue  # carried along by the gripper and dropped: the pick's own doing, scored by the target
+            if self._touches_fingers(o.body):
+                # The object the hand closes on is the one being picked, not a disturbed neighbour.
+                self._handled.add(o.index)
+                self._record.disturbed.pop(o.index, None)
+                continue
             p0, q0 = self._start[o.index]
             p, q = self.world.pose(o.body)
             move, tilt = float(np.linalg.norm(p - p0)), _tilt_between(q0, q)
@@ -76,6 +86,8 @@ class PickMonitor:
     def end(self) -> PickRecord | None:
         self.observe()
         record, self._record = self._record, None
+        if record is not None:
+            record.target_index = min(self._handled) if len(self._handled) == 1 else record.target_index
         return record
 
 
@@ -103,7 +115,7 @@ class TwinEpisode:
         self.backend.camera.lighting = self.pile.appearance.lighting
         self.backend.clock.advance(0.25)
         self.initial_objects = len(self.world.objects)
-        self.monitor = PickMonitor(self.world)
+        self.monitor = PickMonitor(self.world, tuple(self.backend.gripper.joints))
         self._rng = np.random.default_rng(seed + 17)
 
     # -- ground truth -------------------------------------------------------------------------
@@ -149,19 +161,21 @@ class TwinEpisode:
         return rects
 
     def object_states(self) -> list[dict]:
-        """Every object's pose, category and size, for logs (the 3-D scene panel)."""
+        """Every object's pose, shape and size, for the log's 3-D scene (foxglove.SceneUpdate)."""
         out = []
         for o in self.world.objects:
             p, q = self.world.pose(o.body)
+            kind = o.spec.shape.kind
+            shape = {"box": "box", "sphere": "sphere", "mesh": "box"}.get(kind, "cylinder")
             out.append(
                 {
-                    "index": o.index,
-                    "category": o.spec.category,
-                    "kind": o.spec.shape.kind,
-                    "half_extents": [float(x) for x in o.spec.shape.obb_half_extents()],
+                    "id": f"object-{o.index}",
+                    "label": f"{o.index} {o.spec.category}",
+                    "shape": shape,
+                    "size": [float(2 * x) for x in o.spec.shape.obb_half_extents()],
                     "position": [float(x) for x in p],
-                    "quaternion": [float(x) for x in q],
-                    "rgba": list(o.spec.rgba),
+                    "orientation": [float(x) for x in q],
+                    "color": [float(c) for c in o.spec.rgba],
                 }
             )
         return out

@@ -1,0 +1,52 @@
+"""DetectGrasps: oriented grasp rectangles, from CSL-YOLO (learned) or the twin's ground truth."""
+
+from __future__ import annotations
+
+from py_trees.common import Status
+
+from executive.bt import InputPort, Node, OutputPort
+from executive.context import DEFAULT_CSL_YOLO_WEIGHTS
+from executive.nodes.detect_stack import weights_path
+from robot.types import RGBDFrame
+
+SOURCES = ("csl_yolo", "ground_truth")
+
+
+class DetectGrasps(Node):
+    ID = "DetectGrasps"
+    DESCRIPTION = (
+        "Detect grasp rectangles (x, y, h, w, θ). source=csl_yolo runs CSL-YOLO on the colour image; "
+        "source=ground_truth uses the twin's geometric grasps (oracle baseline, twin only)."
+    )
+    PORTS = (
+        InputPort("frame", RGBDFrame, description="the frame to detect grasps in"),
+        InputPort("source", str, default="csl_yolo", description="csl_yolo | ground_truth"),
+        InputPort("weights", str, default=str(DEFAULT_CSL_YOLO_WEIGHTS.name), description="CSL-YOLO weights file"),
+        OutputPort("grasps", "GraspRects", description="list of GraspRect, best first"),
+    )
+
+    @classmethod
+    def check_ports(cls, values: dict, children: int) -> list[str]:
+        source = values.get("source", "csl_yolo")
+        if isinstance(source, str) and source not in SOURCES:
+            return [f"port 'source': expected one of {', '.join(SOURCES)}, got '{source}'"]
+        return []
+
+    def setup(self, **kwargs) -> None:
+        if self.get_input("source") == "ground_truth":
+            if self.context.ground_truth is None:
+                raise RuntimeError(f"{self.where()}: source=ground_truth needs the twin's ground truth")
+        else:
+            self.context.models.csl_yolo(weights_path(self.get_input("weights")))
+
+    def update(self) -> Status:
+        frame = self.get_input("frame")
+        if self.get_input("source") == "ground_truth":
+            grasps = self.context.ground_truth.ground_truth_grasps()
+        else:
+            grasps = self.context.models.csl_yolo(weights_path(self.get_input("weights"))).predict(frame.color)
+        grasps = sorted(grasps, key=lambda g: -g.score)
+        self.set_output("grasps", grasps)
+        self.context.events.emit("grasps", grasps=grasps, node=self.name)
+        self.feedback_message = f"{len(grasps)} grasp rectangles"
+        return Status.SUCCESS

@@ -1,0 +1,75 @@
+"""DetectStack: objects and the adjacency matrix, from GrRN (learned) or the twin's ground truth."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from py_trees.common import Status
+
+from executive.bt import InputPort, Node, OutputPort
+from executive.context import DEFAULT_GRRN_WEIGHTS
+from perception.types import StackGraph
+from robot.types import RGBDFrame
+
+SOURCES = ("grrn", "ground_truth")
+
+
+class DetectStack(Node):
+    ID = "DetectStack"
+    DESCRIPTION = (
+        "Detect the objects and predict who rests on whom. source=grrn runs the GrRN network on the colour "
+        "image; source=ground_truth reads the twin's exact scene (oracle baseline, twin only)."
+    )
+    PORTS = (
+        InputPort("frame", RGBDFrame, description="the frame to reason about"),
+        InputPort("source", str, default="grrn", description="grrn | ground_truth"),
+        InputPort("weights", str, default=str(DEFAULT_GRRN_WEIGHTS.name), description="GrRN weights file"),
+        InputPort("score_threshold", float, default=0.5, description="keep detections scoring at least this"),
+        OutputPort("graph", StackGraph, description="detections and adjacency probabilities"),
+    )
+
+    @classmethod
+    def check_ports(cls, values: dict, children: int) -> list[str]:
+        source = values.get("source", "grrn")
+        if isinstance(source, str) and source not in SOURCES:
+            return [f"port 'source': expected one of {', '.join(SOURCES)}, got '{source}'"]
+        return []
+
+    def setup(self, **kwargs) -> None:
+        if self.get_input("source") == "ground_truth":
+            if self.context.ground_truth is None:
+                raise RuntimeError(f"{self.where()}: source=ground_truth needs the twin's ground truth")
+        else:
+            self.context.models.grrn(weights_path(self.get_input("weights")))
+
+    def update(self) -> Status:
+        frame = self.get_input("frame")
+        if self.get_input("source") == "ground_truth":
+            graph, _ = self.context.ground_truth.ground_truth_stack(self.context.segmentation())
+        else:
+            model = self.context.models.grrn(weights_path(self.get_input("weights")))
+            graph = model.predict(frame.color)
+            keep = [d for d in graph.detections if d.score >= self.get_input("score_threshold")]
+            if len(keep) != len(graph.detections):
+                idx = [graph.detections.index(d) for d in keep]
+                graph = StackGraph(keep, graph.adjacency[idx][:, idx])
+        graph = renumbered(graph)
+        self.set_output("graph", graph)
+        self.context.events.emit("stack", graph=graph, node=self.name)
+        self.feedback_message = f"{len(graph.detections)} objects, {int((graph.adjacency > 0.5).sum())} relations"
+        return Status.SUCCESS
+
+
+def renumbered(graph: StackGraph) -> StackGraph:
+    """Detections whose object_id is their position in the list."""
+    from dataclasses import replace
+
+    return StackGraph([replace(d, object_id=k) for k, d in enumerate(graph.detections)], graph.adjacency)
+
+
+def weights_path(name: str) -> Path:
+    """A weights file given by name (looked up in perception/weights/) or by path."""
+    p = Path(name)
+    if p.is_absolute() or p.parent != Path("."):
+        return p
+    return DEFAULT_GRRN_WEIGHTS.parent / p

@@ -1,0 +1,82 @@
+"""SelectGrasp (§4.5): of the rectangles that belong to the target (K(o, g) > 0.5), the one nearest
+the centre of the target's box; ComputeGraspPose turns it into a 3-D top-down grasp."""
+
+from __future__ import annotations
+
+from py_trees.common import Status
+
+from executive.bt import InoutPort, InputPort, Node, OutputPort
+from executive.grasp_geometry import grasp_pose_from_rect
+from executive.nodes.attempts import remember, tried_on
+from perception.reasoning import select_grasp
+from perception.types import GraspRect, StackGraph
+from robot.types import Pose, RGBDFrame
+
+
+class SelectGrasp(Node):
+    ID = "SelectGrasp"
+    DESCRIPTION = (
+        "Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) > min_overlap belong to the "
+        "object, the one nearest the box centre wins. Skips rectangles already tried on this frame."
+    )
+    PORTS = (
+        InputPort("graph", StackGraph, description="detections"),
+        InputPort("target", int, description="index of the target object"),
+        InputPort("grasps", "GraspRects", description="detected grasp rectangles"),
+        InputPort("frame", RGBDFrame, description="the frame the rectangles come from"),
+        InputPort("min_overlap", float, default=0.5, description="K(o, g) threshold"),
+        OutputPort("grasp", GraspRect, description="the chosen rectangle"),
+        InoutPort("tried", "any", default="{tried_grasps}", description="rectangles already tried on this frame"),
+    )
+
+    def update(self) -> Status:
+        graph, target, grasps, frame = (self.get_input(n) for n in ("graph", "target", "grasps", "frame"))
+        tried = tried_on(self.get_input("tried") if self.has_input("tried") else None, frame.stamp)
+        box = graph.detections[target].box_xyxy
+        choice = select_grasp(box, grasps, self.get_input("min_overlap"), exclude=tuple(tried))
+        self.context.events.emit(
+            "decision",
+            kind="grasp",
+            rule=self.ID,
+            target=target,
+            chosen=choice.grasp,
+            candidates=choice.ranked,
+            scores={str(k): round(v, 3) for k, v in choice.overlaps.items() if v > 0},
+            reasons={str(k): f"{choice.distances[k]:.0f} px from the box centre" for k in choice.ranked},
+            rect=None if choice.grasp is None else list(_rect(grasps[choice.grasp])),
+        )
+        if choice.grasp is None:
+            self.feedback_message = f"no untried grasp on object {target}"
+            return Status.FAILURE
+        self.set_output("grasp", grasps[choice.grasp])
+        self.set_output("tried", remember(self.get_input("tried") if self.has_input("tried") else None, frame.stamp, choice.grasp))
+        self.feedback_message = f"grasp {choice.grasp} of {len(choice.ranked)} on object {target}"
+        return Status.SUCCESS
+
+
+def _rect(g: GraspRect) -> tuple[float, ...]:
+    return (round(g.cx, 1), round(g.cy, 1), round(g.h, 1), round(g.w, 1), round(g.theta_deg, 1))
+
+
+class ComputeGraspPose(Node):
+    ID = "ComputeGraspPose"
+    DESCRIPTION = (
+        "Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening "
+        "and a depth that keeps the fingers above whatever lies under them. FAILURE when the grasp does not fit."
+    )
+    PORTS = (
+        InputPort("grasp", GraspRect, description="the chosen rectangle"),
+        InputPort("frame", RGBDFrame, description="the frame with the depth image"),
+        OutputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
+        OutputPort("opening", float, description="finger opening for the approach (m)", default="{opening}"),
+    )
+
+    def update(self) -> Status:
+        g = grasp_pose_from_rect(self.get_input("grasp"), self.get_input("frame"))
+        if not g.ok:
+            self.feedback_message = g.reason
+            return Status.FAILURE
+        self.set_output("grasp_pose", g.pose)
+        self.set_output("opening", g.opening_m)
+        self.feedback_message = f"grasp at ({g.center[0]:.3f}, {g.center[1]:.3f}, {g.center[2]:.3f}) yaw {g.yaw_rad:.2f}"
+        return Status.SUCCESS

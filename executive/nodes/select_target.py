@@ -1,0 +1,141 @@
+"""Target selection: the paper's secure rule (SelectTarget) and two baselines (SelectTopmost, SelectRandom)."""
+
+from __future__ import annotations
+
+import numpy as np
+from py_trees.common import Status
+
+from executive.bt import InoutPort, InputPort, Node, OutputPort
+from executive.nodes.attempts import remember, tried_on
+from perception.reasoning import select_secure_target
+from perception.types import StackGraph
+from robot.types import RGBDFrame
+
+TARGET_PORTS = (
+    OutputPort("target", int, description="index of the chosen object in graph.detections"),
+    InoutPort("tried", "any", description="objects already tried on this frame (kept by the node's caller)", default="{tried_targets}"),
+)
+
+
+class _SelectBase(Node):
+    def _finish(self, frame: RGBDFrame, graph: StackGraph, target: int | None, decision: dict) -> Status:
+        decision.update(kind="target", rule=self.ID, chosen=target, objects=[d.label for d in graph.detections])
+        self.context.events.emit("decision", **decision)
+        self.set_output("decision", decision)
+        if target is None:
+            self.feedback_message = "no candidate left"
+            return Status.FAILURE
+        self.set_output("target", int(target))
+        self.set_output("tried", remember(self.get_input("tried") if self.has_input("tried") else None, frame.stamp, int(target)))
+        d = graph.detections[target]
+        self.feedback_message = f"target {target} ({d.label})"
+        return Status.SUCCESS
+
+    def _tried(self, frame: RGBDFrame) -> tuple[int, ...]:
+        return tuple(tried_on(self.get_input("tried") if self.has_input("tried") else None, frame.stamp))
+
+
+class SelectTarget(_SelectBase):
+    ID = "SelectTarget"
+    DESCRIPTION = (
+        "Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) > edge_threshold and > P(j→i); "
+        "rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered "
+        "object; an object is covered when any P(k→i) > cover_threshold. Skips objects tried on this frame."
+    )
+    PORTS = (
+        InputPort("graph", StackGraph, description="detections and adjacency probabilities"),
+        InputPort("frame", RGBDFrame, description="the frame the graph comes from"),
+        InputPort("edge_threshold", float, default=0.5, description="probability above which an edge exists"),
+        InputPort("cover_threshold", float, default=0.5, description="max P(k→i) for object i to count as uncovered"),
+        InputPort("rule", str, default="power", description="power | uncovered"),
+        *TARGET_PORTS,
+        OutputPort("decision", "any", description="candidates, scores and reasons", default="{target_decision}"),
+    )
+
+    @classmethod
+    def check_ports(cls, values: dict, children: int) -> list[str]:
+        rule = values.get("rule", "power")
+        return [f"port 'rule': expected power or uncovered, got '{rule}'"] if isinstance(rule, str) and rule not in ("power", "uncovered") else []
+
+    def update(self) -> Status:
+        graph, frame = self.get_input("graph"), self.get_input("frame")
+        choice = select_secure_target(
+            graph.detections,
+            graph.adjacency,
+            edge_threshold=self.get_input("edge_threshold"),
+            cover_threshold=self.get_input("cover_threshold"),
+            rule=self.get_input("rule"),
+            exclude=self._tried(frame),
+        )
+        decision = {
+            "candidates": choice.candidates,
+            "scores": {str(k): v for k, v in choice.scores.items()},
+            "reasons": {str(k): v for k, v in choice.reasons.items()},
+        }
+        return self._finish(frame, graph, choice.target, decision)
+
+
+def object_heights(frame: RGBDFrame, graph: StackGraph) -> list[float]:
+    """Highest point (base z, 95th percentile) of the depth inside the central half of each box."""
+    heights = []
+    k, t = frame.intrinsics, frame.T_base_camera
+    for d in graph.detections:
+        x1, y1, x2, y2 = d.box_xyxy
+        cx, cy, hw, hh = (x1 + x2) / 2, (y1 + y2) / 2, (x2 - x1) / 4, (y2 - y1) / 4
+        u0, u1 = int(max(0, cx - hw)), int(min(k.width, cx + hw + 1))
+        v0, v1 = int(max(0, cy - hh)), int(min(k.height, cy + hh + 1))
+        depth = frame.depth_m[v0:v1, u0:u1]
+        valid = depth > 0
+        if not valid.any():
+            heights.append(float("-inf"))
+            continue
+        v, u = np.mgrid[v0:v1, u0:u1]
+        z = depth[valid]
+        cam = np.stack([(u[valid] - k.cx) / k.fx * z, (v[valid] - k.cy) / k.fy * z, z], axis=1)
+        heights.append(float(np.percentile((cam @ t[:3, :3].T + t[:3, 3])[:, 2], 95)))
+    return heights
+
+
+class SelectTopmost(_SelectBase):
+    ID = "SelectTopmost"
+    DESCRIPTION = "Baseline without GrRN's relations: choose the object whose top is highest, measured in the depth image."
+    PORTS = (
+        InputPort("graph", StackGraph, description="detections (the adjacency is ignored)"),
+        InputPort("frame", RGBDFrame, description="the frame with the depth image"),
+        *TARGET_PORTS,
+        OutputPort("decision", "any", description="candidates, heights and reasons", default="{target_decision}"),
+    )
+
+    def update(self) -> Status:
+        graph, frame = self.get_input("graph"), self.get_input("frame")
+        tried = self._tried(frame)
+        heights = object_heights(frame, graph)
+        ranked = sorted((i for i in range(len(heights)) if i not in tried), key=lambda i: (-heights[i], i))
+        decision = {
+            "candidates": ranked,
+            "scores": {str(i): h for i, h in enumerate(heights)},
+            "reasons": {str(i): ("tried already" if i in tried else f"top at z={heights[i]:.3f} m") for i in range(len(heights))},
+        }
+        return self._finish(frame, graph, ranked[0] if ranked else None, decision)
+
+
+class SelectRandom(_SelectBase):
+    ID = "SelectRandom"
+    DESCRIPTION = "Baseline: choose any detected object at random (seeded by the port and the frame time)."
+    PORTS = (
+        InputPort("graph", StackGraph, description="detections"),
+        InputPort("frame", RGBDFrame, description="the frame the graph comes from"),
+        InputPort("seed", int, default=0, description="random seed"),
+        *TARGET_PORTS,
+        OutputPort("decision", "any", description="candidates and reasons", default="{target_decision}"),
+    )
+
+    def update(self) -> Status:
+        graph, frame = self.get_input("graph"), self.get_input("frame")
+        tried = self._tried(frame)
+        left = [i for i in range(len(graph.detections)) if i not in tried]
+        # Seeded by the port and the frame's time: the same run makes the same choices, and replay too.
+        rng = np.random.default_rng([self.get_input("seed"), int(round(frame.stamp * 1000))])
+        target = int(rng.choice(left)) if left else None
+        decision = {"candidates": left, "scores": {}, "reasons": {str(i): "random" for i in left}}
+        return self._finish(frame, graph, target, decision)

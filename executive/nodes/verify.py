@@ -1,0 +1,81 @@
+"""Verification: the hand holds something (VerifyHeld), the target left the pile and nothing else moved
+(VerifyRemoved), and no object is left (IsPileCleared)."""
+
+from __future__ import annotations
+
+import numpy as np
+from py_trees.common import Status
+
+from executive.bt import InputPort, Node
+from perception.types import StackGraph
+
+
+class VerifyHeld(Node):
+    ID = "VerifyHeld"
+    KIND = "Condition"
+    DESCRIPTION = "SUCCESS when the fingers stopped short of closed: something is between them."
+    PORTS = ()
+
+    def update(self) -> Status:
+        gripper = self.context.backend.gripper
+        held = gripper.is_holding()
+        self.feedback_message = f"holding={held}, fingers {np.round(gripper.finger_positions() * 1000, 1).tolist()} mm"
+        self.context.events.emit("verify", check="held", ok=held)
+        return Status.SUCCESS if held else Status.FAILURE
+
+
+def box_iou(a: tuple, b: tuple) -> float:
+    ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
+    iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+    inter = ix * iy
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
+    return inter / union if union > 0 else 0.0
+
+
+class VerifyRemoved(Node):
+    ID = "VerifyRemoved"
+    KIND = "Condition"
+    DESCRIPTION = (
+        "Compare the scene before and after the pick: SUCCESS when no detection of the new frame sits where the "
+        "target was (box IoU ≤ iou) and every other object is still found where it was (IoU > iou)."
+    )
+    PORTS = (
+        InputPort("before", StackGraph, description="the scene the pick was planned on"),
+        InputPort("target", int, description="the picked object's index in `before`"),
+        InputPort("after", StackGraph, description="the scene after the pick"),
+        InputPort("iou", float, default=0.3, description="box IoU that counts as the same place (loose: objects the target hid grow)"),
+    )
+
+    def update(self) -> Status:
+        before, target, after, thr = (self.get_input(n) for n in ("before", "target", "after", "iou"))
+        boxes = [d.box_xyxy for d in after.detections]
+        tbox = before.detections[target].box_xyxy
+        target_still_there = any(box_iou(tbox, b) > thr for b in boxes)
+        moved = [
+            k
+            for k, d in enumerate(before.detections)
+            if k != target and not any(box_iou(d.box_xyxy, b) > thr for b in boxes)
+        ]
+        ok = not target_still_there and not moved
+        self.feedback_message = (
+            "target gone, the rest in place"
+            if ok
+            else ("target still there" if target_still_there else "") + (f" objects {moved} moved" if moved else "")
+        )
+        self.context.events.emit("verify", check="removed", ok=ok, target_still_there=target_still_there, moved=moved)
+        return Status.SUCCESS if ok else Status.FAILURE
+
+
+class IsPileCleared(Node):
+    ID = "IsPileCleared"
+    KIND = "Condition"
+    DESCRIPTION = "SUCCESS when fewer than min_objects objects are detected."
+    PORTS = (
+        InputPort("graph", StackGraph, description="the latest scene"),
+        InputPort("min_objects", int, default=1, description="fewer detections than this counts as cleared"),
+    )
+
+    def update(self) -> Status:
+        n = len(self.get_input("graph").detections)
+        self.feedback_message = f"{n} objects left"
+        return Status.SUCCESS if n < self.get_input("min_objects") else Status.FAILURE

@@ -1,0 +1,185 @@
+"""The run loop: tick a tree at a fixed rate in lockstep with the backend's clock, log every tick,
+and score the run (in the twin: objects removed, insecure picks, failed grasps).
+
+Order of one iteration: tick the tree → log the tick (snapshot, blackboard activity, decisions,
+perception, robot state) → let 1/tick_hz seconds pass on the backend's clock (the twin steps its
+physics; hardware sleeps). On Ctrl-C or any exception the arm is stopped first, then the final
+status is written and the log finished.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from py_trees.common import Status
+
+from executive.bt.loader import load_tree
+from executive.bt.registry import default_registry
+from executive.bt.runtime import RuntimeTree
+from executive.context import RunContext
+from executive.runlog import RunLogger
+
+OUTCOMES = {Status.SUCCESS: "SUCCESS", Status.FAILURE: "FAILURE"}
+
+
+@dataclass
+class RunSummary:
+    cleared: bool
+    removed: int
+    objects: int
+    insecure_picks: int
+    failed_grasps: int
+    ticks: int
+    sim_s: float
+    wall_s: float
+    status: str = "UNKNOWN"
+    picks: int = 0
+    retries: int = 0
+    log: str = ""
+    pick_records: list[dict] = field(default_factory=list)
+
+    def public(self) -> dict:
+        """The summary `executive run --json` prints."""
+        keys = ("cleared", "removed", "objects", "insecure_picks", "failed_grasps", "ticks", "sim_s", "wall_s")
+        d = asdict(self)
+        return {k: d[k] for k in keys}
+
+
+class RunRecorder:
+    """Listens to the nodes' events: feeds the log and counts what the summary reports."""
+
+    def __init__(self, ctx: RunContext, logger: RunLogger | None, monitor: Any = None, object_states: Any = None):
+        self.ctx, self.logger, self.monitor, self.object_states = ctx, logger, monitor, object_states
+        self.failed_grasps = 0
+        self.picks = 0
+        self.plan_failures = 0
+        self.pick_records: list[dict] = []
+        self._pending: dict[str, Any] = {}
+        self._last_target: int | None = None
+        ctx.events.subscribe(self.on_event)
+
+    def now_ns(self) -> int:
+        return int(round(self.ctx.backend.clock.now() * 1e9))
+
+    def on_event(self, event: str, data: dict) -> None:
+        if event == "perceived":
+            self._flush_perception()
+            self._end_pick()
+            self._pending = {"frame": data["frame"]}
+        elif event == "stack":
+            self._pending["graph"] = data["graph"]
+        elif event == "grasps":
+            self._pending["grasps"] = data["grasps"]
+        elif event == "decision":
+            if data.get("kind") == "target":
+                self._pending["target"] = data.get("chosen")
+            elif data.get("kind") == "grasp":
+                self._pending["chosen_grasp"] = data.get("chosen")
+            if self.logger:
+                self.logger.decision(
+                    self.now_ns(),
+                    data.get("kind", "?"),
+                    data.get("chosen"),
+                    data.get("candidates", []),
+                    [data.get("scores", {})],
+                    data.get("reasons", {}),
+                )
+        elif event == "segment_started":
+            if data["segment"] == "approach":
+                self.picks += 1
+                if self.monitor is not None:
+                    self.monitor.begin(None)
+            if self.logger:
+                traj = data["trajectory"]
+                pts = np.array([self.ctx.kinematics.fk(q)[:3, 3] for q in traj.positions[:: max(1, len(traj.positions) // 60)]])
+                self.logger.trajectory(self.now_ns(), pts)
+        elif event == "verify" and data.get("check") == "held" and not data.get("ok"):
+            self.failed_grasps += 1
+        elif event == "plan_failed":
+            self.plan_failures += 1
+        if self.logger and event in ("plan_failed", "rejected"):
+            self.logger.log(self.now_ns(), "warning", f"{event}: {data.get('reason') or data.get('reasons')}")
+
+    def _end_pick(self) -> None:
+        if self.monitor is not None and self.monitor.active:
+            record = self.monitor.end()
+            if record is not None:
+                self.pick_records.append(
+                    {"insecure": record.insecure, "disturbed": {str(k): v for k, v in record.disturbed.items()}}
+                )
+                if record.insecure and self.logger:
+                    self.logger.log(self.now_ns(), "warning", f"insecure pick: objects disturbed {record.disturbed}")
+
+    def _flush_perception(self) -> None:
+        p, self._pending = self._pending, {}
+        if not p or self.logger is None:
+            return
+        graph = p.get("graph")
+        dets = graph.detections if graph is not None else []
+        self.logger.perception(
+            int(round(p["frame"].stamp * 1e9)),
+            p["frame"],
+            dets,
+            p.get("grasps", []),
+            graph.adjacency if graph is not None else None,
+            None,
+            p.get("target"),
+            chosen_grasp=p.get("chosen_grasp"),
+        )
+
+    def after_tick(self, tree: RuntimeTree, tick: int, status: Status) -> None:
+        if self.monitor is not None:
+            self.monitor.observe()
+        if self.logger is None:
+            return
+        stamp = self.now_ns()
+        self.logger.tick(tick, stamp, tree.snapshot(), tree.blackboard_activity(), status.value)
+        backend = self.ctx.backend
+        js = backend.arm.joint_state()
+        self.logger.joint_state(stamp, list(js.names), js.position, js.velocity)
+        self.logger.gripper(stamp, backend.gripper.finger_positions(), backend.gripper.is_holding())
+        self.logger.transforms(stamp, getattr(backend.camera, "model", None) and backend.camera.model.T_base_camera(),
+                               self.ctx.kinematics.fk(js.position))
+        if self.object_states is not None and tick % 10 == 0:
+            self.logger.scene_objects(stamp, self.object_states())
+
+    def finish(self) -> None:
+        self._flush_perception()
+        self._end_pick()
+
+
+def tick_loop(
+    tree: RuntimeTree,
+    ctx: RunContext,
+    recorder: RunRecorder,
+    max_ticks: int,
+    realtime: bool = False,
+) -> tuple[Status, int]:
+    """Tick until SUCCESS/FAILURE or max_ticks; returns the final status and the ticks done."""
+    dt = 1.0 / ctx.settings.tick_hz
+    status = Status.INVALID
+    ticks = 0
+    wall_start = time.perf_counter()
+    sim_start = ctx.backend.clock.now()
+    while ticks < max_ticks:
+        status = tree.tick()
+        recorder.after_tick(tree, ticks, status)
+        ticks += 1
+        if status in OUTCOMES:
+            break
+        ctx.backend.clock.advance(dt)
+        if realtime:
+            ahead = (ctx.backend.clock.now() - sim_start) - (time.perf_counter() - wall_start)
+            if ahead > 0:
+                time.sleep(ahead)
+    return status, ticks
+
+
+def load_and_setup(tree_path: Path, ctx: RunContext) -> RuntimeTree:
+    tree = load_tree(str(tree_path), default_registry(), ctx, ctx.backend.clock)
+    tree.setup()
+    return tree
