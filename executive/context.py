@@ -33,7 +33,11 @@ class GroundTruth(Protocol):
     def ground_truth_grasps(self) -> list[GraspRect]: ...
 
 
-class MissingWeights(Exception):
+class SetupError(Exception):
+    """A node cannot start with what this run has (no ground truth on hardware, no weights, …)."""
+
+
+class MissingWeights(SetupError):
     """A tree asks for a network whose weights file does not exist."""
 
 
@@ -107,3 +111,5 @@ class RunContext:
     ground_truth: GroundTruth | None = None
     events: EventSink = field(default_factory=EventSink)
     segmentation: Callable[[], np.ndarray | None] | None = None  # the twin camera's last segmentation
+    # Replay only: the logged perception that stands in for the detectors (executive.runlog.counterfactual).
+    recorded: Any = None

@@ -94,7 +94,9 @@ def grasp_pose_from_rect(
         return GraspPose3D(False, "degenerate rectangle (zero opening)")
     axis /= opening
     if opening > gripper.max_opening_m:
-        return GraspPose3D(False, f"needs an opening of {opening * 1000:.0f} mm > {gripper.max_opening_m * 1000:.0f} mm")
+        return GraspPose3D(
+            False, f"needs an opening of {opening * 1000:.0f} mm > {gripper.max_opening_m * 1000:.0f} mm"
+        )
     cloud = points_in_base(frame) if cloud is None else cloud
     side = np.array([-axis[1], axis[0], 0.0])
     floor = -np.inf

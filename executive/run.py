@@ -95,7 +95,9 @@ class RunRecorder:
                     self.monitor.begin(None)
             if self.logger:
                 traj = data["trajectory"]
-                pts = np.array([self.ctx.kinematics.fk(q)[:3, 3] for q in traj.positions[:: max(1, len(traj.positions) // 60)]])
+                pts = np.array(
+                    [self.ctx.kinematics.fk(q)[:3, 3] for q in traj.positions[:: max(1, len(traj.positions) // 60)]]
+                )
                 self.logger.trajectory(self.now_ns(), pts)
         elif event == "verify" and data.get("check") == "held" and not data.get("ok"):
             self.failed_grasps += 1
@@ -142,8 +144,11 @@ class RunRecorder:
         js = backend.arm.joint_state()
         self.logger.joint_state(stamp, list(js.names), js.position, js.velocity)
         self.logger.gripper(stamp, backend.gripper.finger_positions(), backend.gripper.is_holding())
-        self.logger.transforms(stamp, getattr(backend.camera, "model", None) and backend.camera.model.T_base_camera(),
-                               self.ctx.kinematics.fk(js.position))
+        self.logger.transforms(
+            stamp,
+            getattr(backend.camera, "model", None) and backend.camera.model.T_base_camera(),
+            self.ctx.kinematics.fk(js.position),
+        )
         if self.object_states is not None and tick % 10 == 0:
             self.logger.scene_objects(stamp, self.object_states())
 

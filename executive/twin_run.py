@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from executive.context import MissingWeights, RunContext, RunSettings
+from executive.context import RunContext, RunSettings, SetupError
 from executive.errors import UsageError
 from executive.run import RunRecorder, RunSummary, load_and_setup, tick_loop
 from executive.runlog import RunLogger
@@ -44,7 +44,7 @@ def run_twin_episode(
     try:
         try:
             tree = load_and_setup(tree_path, ctx)
-        except MissingWeights as e:
+        except SetupError as e:
             raise UsageError(f"{tree_path}: {e}") from None
         if write_log:
             path = Path(log_path) if log_path else default_log_path()
@@ -52,11 +52,18 @@ def run_twin_episode(
                 path,
                 {
                     "tree": {"file": str(tree_path), "text": Path(tree_path).read_text()},
-                    "config": {"backend": "twin", "objects": list(objects), "tick_hz": tick_hz, "max_ticks": max_ticks,
-                               "split": split, "drop_position": list(settings.drop_position)},
+                    "config": {
+                        "backend": "twin",
+                        "objects": list(objects),
+                        "tick_hz": tick_hz,
+                        "max_ticks": max_ticks,
+                        "split": split,
+                        "drop_position": list(settings.drop_position),
+                    },
                     "seeds": {"pile": seed},
                     "weights": ctx.models.hashes(),
                 },
+                depth_encoding="32FC1",  # exact depth: replay re-decides grasps from it
             )
         recorder = RunRecorder(ctx, logger, episode.monitor, episode.object_states)
         sim_start = ctx.backend.clock.now()

@@ -134,7 +134,9 @@ class TwinArm:
 
     def ee_pose(self) -> np.ndarray:
         """The end effector's measured pose (4×4) in the base frame."""
-        s = pb.getLinkState(self.world.arm, self.ee_link, computeForwardKinematics=True, physicsClientId=self.world.client)
+        s = pb.getLinkState(
+            self.world.arm, self.ee_link, computeForwardKinematics=True, physicsClientId=self.world.client
+        )
         t = np.eye(4)
         t[:3, :3] = np.asarray(pb.getMatrixFromQuaternion(s[5])).reshape(3, 3)
         t[:3, 3] = s[4]
@@ -152,7 +154,9 @@ class TwinGripper:
         self._command = 0.0
         self._force = 20.0
         for j in self.joints:
-            pb.changeDynamics(world.arm, j, lateralFriction=friction, spinningFriction=0.01, physicsClientId=world.client)
+            pb.changeDynamics(
+                world.arm, j, lateralFriction=friction, spinningFriction=0.01, physicsClientId=world.client
+            )
         clock.on_step(self._control)
 
     def _control(self, _t: float) -> None:
@@ -212,7 +216,9 @@ class TwinBackend(Backend):
         clock = SimClock(world)
         arm = TwinArm(world, clock)
         gripper = TwinGripper(world, clock)
-        super().__init__(name="twin", arm=arm, gripper=gripper, camera=TwinCamera(world, clock, camera, lighting, seed), clock=clock)
+        super().__init__(
+            name="twin", arm=arm, gripper=gripper, camera=TwinCamera(world, clock, camera, lighting, seed), clock=clock
+        )
         self.world = world
 
     def close(self) -> None:

@@ -90,9 +90,7 @@ def _run_job(job: SceneJob) -> tuple[int, dict]:
     return job.index, stats
 
 
-def generate(
-    out: Path, scenes: int, seed: int, config: PileConfig, workers: int = 1, progress: bool = True
-) -> dict:
+def generate(out: Path, scenes: int, seed: int, config: PileConfig, workers: int = 1, progress: bool = True) -> dict:
     """Write `scenes` piles to `out`; returns summary statistics (also stored in index.json)."""
     config.validate()
     out.mkdir(parents=True, exist_ok=True)

@@ -147,9 +147,7 @@ class TwinEpisode:
         keep = [k for k, c in enumerate(counts) if c >= MIN_VISIBLE_PIXELS]
         self.world.step(1)  # fresh contacts
         adj = support_adjacency(self.world.client, [objs[k].body for k in keep])
-        dets = [
-            Detection(tuple(boxes[k]), objs[k].spec.category, 1.0, object_id=n) for n, k in enumerate(keep)
-        ]
+        dets = [Detection(tuple(boxes[k]), objs[k].spec.category, 1.0, object_id=n) for n, k in enumerate(keep)]
         return StackGraph(dets, adj.astype(float)), [objs[k].index for k in keep]
 
     def ground_truth_grasps(self) -> list[GraspRect]:

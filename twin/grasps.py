@@ -154,7 +154,9 @@ def grasps_for_object(
     return kept
 
 
-def project_grasp(camera: CameraModel, top: np.ndarray, u: np.ndarray, opening: float, pad_width: float) -> GraspRect | None:
+def project_grasp(
+    camera: CameraModel, top: np.ndarray, u: np.ndarray, opening: float, pad_width: float
+) -> GraspRect | None:
     """Project a 3-D grasp (centre on the top surface, closing axis u) into a grasp-side rectangle."""
     t_cb = np.linalg.inv(camera.T_base_camera())
     k = camera.intrinsics

@@ -58,7 +58,9 @@ def random_rgba(rng: np.random.Generator) -> tuple[float, float, float, float]:
     return (bgr[2] / 255.0, bgr[1] / 255.0, bgr[0] / 255.0, 1.0)
 
 
-def draw_appearance(rng: np.random.Generator, base_camera: CameraModel, textures: list[int], enabled: bool = True) -> Appearance:
+def draw_appearance(
+    rng: np.random.Generator, base_camera: CameraModel, textures: list[int], enabled: bool = True
+) -> Appearance:
     if not enabled:
         return Appearance(Lighting(), base_camera, (0.62, 0.55, 0.45, 1.0), -1)
     direction = (rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(0.6, 1.5))
@@ -88,4 +90,6 @@ def draw_appearance(rng: np.random.Generator, base_camera: CameraModel, textures
 
 def apply_table(client: int, table: int, appearance: Appearance) -> None:
     kw = {"physicsClientId": client}
-    pb.changeVisualShape(table, -1, rgbaColor=list(appearance.table_rgba), textureUniqueId=appearance.table_texture, **kw)
+    pb.changeVisualShape(
+        table, -1, rgbaColor=list(appearance.table_rgba), textureUniqueId=appearance.table_texture, **kw
+    )

@@ -97,7 +97,9 @@ def build_pile(world: World, seed: int, config: PileConfig, textures: list[int],
             shape=instance_shape(category, instance),
             rgba=random_rgba(rng) if config.randomize else (0.8, 0.3, 0.2, 1.0),
             lateral_friction=float(rng.uniform(0.7, 1.0)),
-            texture=int(textures[rng.integers(len(textures))]) if textures and config.randomize and rng.random() < 0.3 else -1,
+            texture=int(textures[rng.integers(len(textures))])
+            if textures and config.randomize and rng.random() < 0.3
+            else -1,
         )
         half_h = float(spec.shape.obb_half_extents().max())
         for attempt in range(4):

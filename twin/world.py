@@ -40,7 +40,9 @@ class World:
     def __init__(self, gui: bool = False, with_arm: bool = True, urdf_path: Path = URDF_PATH) -> None:
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self.client < 0:
-            raise RuntimeError("could not start a PyBullet client" + (" with a GUI (is there a display?)" if gui else ""))
+            raise RuntimeError(
+                "could not start a PyBullet client" + (" with a GUI (is there a display?)" if gui else "")
+            )
         self._kw = {"physicsClientId": self.client}
         pb.resetSimulation(**self._kw)
         pb.setGravity(0, 0, -9.81, **self._kw)
@@ -87,7 +89,9 @@ class World:
             shapes.append(pb.GEOM_BOX)
             halves.append([hx, hy, hz])
             frames.append([cx, cy, cz])
-        col = pb.createCollisionShapeArray(shapeTypes=shapes, halfExtents=halves, collisionFramePositions=frames, **self._kw)
+        col = pb.createCollisionShapeArray(
+            shapeTypes=shapes, halfExtents=halves, collisionFramePositions=frames, **self._kw
+        )
         vis = pb.createVisualShapeArray(
             shapeTypes=shapes,
             halfExtents=halves,

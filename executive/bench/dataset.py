@@ -32,5 +32,9 @@ def run(args) -> int:
         generate(Path(tmp), args.scenes, args.seed, config, workers=args.workers, progress=not args.json)
         elapsed = time.perf_counter() - start
     result = {"scenes_per_s": args.scenes / elapsed, "scenes": args.scenes, "workers": args.workers, "seconds": elapsed}
-    print(json.dumps(result) if args.json else f"{result['scenes_per_s']:.2f} scenes/s ({args.scenes} scenes, {args.workers} workers)")
+    print(
+        json.dumps(result)
+        if args.json
+        else f"{result['scenes_per_s']:.2f} scenes/s ({args.scenes} scenes, {args.workers} workers)"
+    )
     return 0

@@ -32,7 +32,9 @@ def register(subparsers) -> None:
     p.add_argument("--tick-hz", type=float, default=20.0, help="tick rate on the (simulated) clock")
     p.add_argument("--realtime", action="store_true", help="pace the twin to wall-clock time")
     p.add_argument("--config", default=None, help="hardware configuration JSON (with --hardware)")
-    p.add_argument("--dry-run", action="store_true", help="with --hardware: plan and preview in the twin, never move the arm")
+    p.add_argument(
+        "--dry-run", action="store_true", help="with --hardware: plan and preview in the twin, never move the arm"
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -70,15 +72,23 @@ def run(args: argparse.Namespace) -> int:
     log = None if args.no_log else args.log
     start = time.perf_counter()
     summary = run_twin_episode(
-        tree, args.seed, objects, gui=args.gui, log_path=log, write_log=not args.no_log,
-        max_ticks=args.max_ticks, tick_hz=args.tick_hz, realtime=args.realtime,
+        tree,
+        args.seed,
+        objects,
+        gui=args.gui,
+        log_path=log,
+        write_log=not args.no_log,
+        max_ticks=args.max_ticks,
+        tick_hz=args.tick_hz,
+        realtime=args.realtime,
     )
     if args.json:
         print(json.dumps(summary.public()))
     else:
         print(
             f"{'cleared' if summary.cleared else 'NOT cleared'}: removed {summary.removed}/{summary.objects} objects, "
-            f"{summary.picks} pick attempts, {summary.failed_grasps} failed grasps, {summary.insecure_picks} insecure picks, "
+            f"{summary.picks} pick attempts, {summary.failed_grasps} failed grasps, "
+            f"{summary.insecure_picks} insecure picks, "
             f"{summary.ticks} ticks, {summary.sim_s:.1f} s simulated, {time.perf_counter() - start:.1f} s wall"
             + (f"; log {summary.log}" if summary.log else "")
         )

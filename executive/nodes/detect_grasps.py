@@ -5,7 +5,7 @@ from __future__ import annotations
 from py_trees.common import Status
 
 from executive.bt import InputPort, Node, OutputPort
-from executive.context import DEFAULT_CSL_YOLO_WEIGHTS
+from executive.context import DEFAULT_CSL_YOLO_WEIGHTS, SetupError
 from executive.nodes.detect_stack import weights_path
 from robot.types import RGBDFrame
 
@@ -33,15 +33,19 @@ class DetectGrasps(Node):
         return []
 
     def setup(self, **kwargs) -> None:
+        if self.context.recorded is not None:
+            return  # replaying a log: the logged rectangles stand in for the detector
         if self.get_input("source") == "ground_truth":
             if self.context.ground_truth is None:
-                raise RuntimeError(f"{self.where()}: source=ground_truth needs the twin's ground truth")
+                raise SetupError(f"{self.where()}: source=ground_truth needs the twin's ground truth (not on hardware)")
         else:
             self.context.models.csl_yolo(weights_path(self.get_input("weights")))
 
     def update(self) -> Status:
         frame = self.get_input("frame")
-        if self.get_input("source") == "ground_truth":
+        if self.context.recorded is not None:
+            grasps = list(self.context.recorded.grasps)
+        elif self.get_input("source") == "ground_truth":
             grasps = self.context.ground_truth.ground_truth_grasps()
         else:
             grasps = self.context.models.csl_yolo(weights_path(self.get_input("weights"))).predict(frame.color)

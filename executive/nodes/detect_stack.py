@@ -7,7 +7,7 @@ from pathlib import Path
 from py_trees.common import Status
 
 from executive.bt import InputPort, Node, OutputPort
-from executive.context import DEFAULT_GRRN_WEIGHTS
+from executive.context import DEFAULT_GRRN_WEIGHTS, SetupError
 from perception.types import StackGraph
 from robot.types import RGBDFrame
 
@@ -36,15 +36,19 @@ class DetectStack(Node):
         return []
 
     def setup(self, **kwargs) -> None:
+        if self.context.recorded is not None:
+            return  # replaying a log: the logged detections stand in for the detector
         if self.get_input("source") == "ground_truth":
             if self.context.ground_truth is None:
-                raise RuntimeError(f"{self.where()}: source=ground_truth needs the twin's ground truth")
+                raise SetupError(f"{self.where()}: source=ground_truth needs the twin's ground truth (not on hardware)")
         else:
             self.context.models.grrn(weights_path(self.get_input("weights")))
 
     def update(self) -> Status:
         frame = self.get_input("frame")
-        if self.get_input("source") == "ground_truth":
+        if self.context.recorded is not None:
+            graph = self.context.recorded.graph
+        elif self.get_input("source") == "ground_truth":
             graph, _ = self.context.ground_truth.ground_truth_stack(self.context.segmentation())
         else:
             model = self.context.models.grrn(weights_path(self.get_input("weights")))

@@ -20,7 +20,9 @@ class ExecuteTrajectory(Node):
     )
     PORTS = (
         InputPort("plan", PickPlan, description="the validated plan"),
-        InputPort("segment", str, description="segment name: to_pregrasp, approach, lift, transfer, retreat, to_observe"),
+        InputPort(
+            "segment", str, description="segment name: to_pregrasp, approach, lift, transfer, retreat, to_observe"
+        ),
         InputPort("pick_target", int, default=-1, description="the object being picked (for the safety log), -1 none"),
     )
 
@@ -44,7 +46,9 @@ class ExecuteTrajectory(Node):
                 self.feedback_message = f"rejected: {report}"
                 ctx.events.emit("rejected", segment=name, reasons=report.reasons)
                 return Status.FAILURE
-            ctx.events.emit("segment_started", segment=name, trajectory=seg.trajectory, target=self.get_input("pick_target"))
+            ctx.events.emit(
+                "segment_started", segment=name, trajectory=seg.trajectory, target=self.get_input("pick_target")
+            )
             arm.execute(seg.trajectory)
             self._started = self.clock.now()
             self._deadline = self._started + seg.trajectory.duration + TRACKING_TIMEOUT_S

@@ -49,7 +49,9 @@ class SelectGrasp(Node):
             self.feedback_message = f"no untried grasp on object {target}"
             return Status.FAILURE
         self.set_output("grasp", grasps[choice.grasp])
-        self.set_output("tried", remember(self.get_input("tried") if self.has_input("tried") else None, frame.stamp, choice.grasp))
+        self.set_output(
+            "tried", remember(self.get_input("tried") if self.has_input("tried") else None, frame.stamp, choice.grasp)
+        )
         self.feedback_message = f"grasp {choice.grasp} of {len(choice.ranked)} on object {target}"
         return Status.SUCCESS
 
@@ -78,5 +80,7 @@ class ComputeGraspPose(Node):
             return Status.FAILURE
         self.set_output("grasp_pose", g.pose)
         self.set_output("opening", g.opening_m)
-        self.feedback_message = f"grasp at ({g.center[0]:.3f}, {g.center[1]:.3f}, {g.center[2]:.3f}) yaw {g.yaw_rad:.2f}"
+        self.feedback_message = (
+            f"grasp at ({g.center[0]:.3f}, {g.center[1]:.3f}, {g.center[2]:.3f}) yaw {g.yaw_rad:.2f}"
+        )
         return Status.SUCCESS

@@ -13,7 +13,12 @@ from robot.types import RGBDFrame
 
 TARGET_PORTS = (
     OutputPort("target", int, description="index of the chosen object in graph.detections"),
-    InoutPort("tried", "any", description="objects already tried on this frame (kept by the node's caller)", default="{tried_targets}"),
+    InoutPort(
+        "tried",
+        "any",
+        description="objects already tried on this frame (kept by the node's caller)",
+        default="{tried_targets}",
+    ),
 )
 
 
@@ -26,7 +31,9 @@ class _SelectBase(Node):
             self.feedback_message = "no candidate left"
             return Status.FAILURE
         self.set_output("target", int(target))
-        self.set_output("tried", remember(self.get_input("tried") if self.has_input("tried") else None, frame.stamp, int(target)))
+        self.set_output(
+            "tried", remember(self.get_input("tried") if self.has_input("tried") else None, frame.stamp, int(target))
+        )
         d = graph.detections[target]
         self.feedback_message = f"target {target} ({d.label})"
         return Status.SUCCESS
@@ -55,7 +62,11 @@ class SelectTarget(_SelectBase):
     @classmethod
     def check_ports(cls, values: dict, children: int) -> list[str]:
         rule = values.get("rule", "power")
-        return [f"port 'rule': expected power or uncovered, got '{rule}'"] if isinstance(rule, str) and rule not in ("power", "uncovered") else []
+        return (
+            [f"port 'rule': expected power or uncovered, got '{rule}'"]
+            if isinstance(rule, str) and rule not in ("power", "uncovered")
+            else []
+        )
 
     def update(self) -> Status:
         graph, frame = self.get_input("graph"), self.get_input("frame")
@@ -98,7 +109,9 @@ def object_heights(frame: RGBDFrame, graph: StackGraph) -> list[float]:
 
 class SelectTopmost(_SelectBase):
     ID = "SelectTopmost"
-    DESCRIPTION = "Baseline without GrRN's relations: choose the object whose top is highest, measured in the depth image."
+    DESCRIPTION = (
+        "Baseline without GrRN's relations: choose the object whose top is highest, measured in the depth image."
+    )
     PORTS = (
         InputPort("graph", StackGraph, description="detections (the adjacency is ignored)"),
         InputPort("frame", RGBDFrame, description="the frame with the depth image"),
@@ -114,7 +127,9 @@ class SelectTopmost(_SelectBase):
         decision = {
             "candidates": ranked,
             "scores": {str(i): h for i, h in enumerate(heights)},
-            "reasons": {str(i): ("tried already" if i in tried else f"top at z={heights[i]:.3f} m") for i in range(len(heights))},
+            "reasons": {
+                str(i): ("tried already" if i in tried else f"top at z={heights[i]:.3f} m") for i in range(len(heights))
+            },
         }
         return self._finish(frame, graph, ranked[0] if ranked else None, decision)
 

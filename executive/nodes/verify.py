@@ -43,7 +43,12 @@ class VerifyRemoved(Node):
         InputPort("before", StackGraph, description="the scene the pick was planned on"),
         InputPort("target", int, description="the picked object's index in `before`"),
         InputPort("after", StackGraph, description="the scene after the pick"),
-        InputPort("iou", float, default=0.3, description="box IoU that counts as the same place (loose: objects the target hid grow)"),
+        InputPort(
+            "iou",
+            float,
+            default=0.3,
+            description="box IoU that counts as the same place (loose: objects the target hid grow)",
+        ),
     )
 
     def update(self) -> Status:
