@@ -25,7 +25,7 @@ over several ticks.
 from __future__ import annotations
 
 import time
-from collections.abc import Generator, Iterator, Sequence
+from collections.abc import Generator, Iterable, Iterator
 from typing import Any, ClassVar
 
 import py_trees
@@ -46,7 +46,7 @@ class ControlNode(TreeNodeMixin, py_trees.composites.Composite):
     MIN_CHILDREN: ClassVar[int] = 1
     MAX_CHILDREN: ClassVar[int | None] = None
 
-    def __init__(self, config: NodeConfig, children: Sequence[py_trees.behaviour.Behaviour]):
+    def __init__(self, config: NodeConfig, children: Iterable[py_trees.behaviour.Behaviour]):
         py_trees.composites.Composite.__init__(self, config.name, list(children))
         self._configure(config)
         self.reset_state()

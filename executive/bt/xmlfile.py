@@ -189,7 +189,8 @@ def _define(lib: TreeLibrary, el: XmlElement, anonymous_ok: bool) -> None:
         tree_id = f"BehaviorTree_{len(lib.trees)}"  # BT.CPP's name for an anonymous tree
     if tree_id in lib.trees:
         first = lib.trees[tree_id]
-        lib.problem(el.file, el.line, f"BehaviorTree \"{tree_id}\" is defined twice (first at {first.file}:{first.line})")
+        lib.problem(el.file, el.line,
+                    f"BehaviorTree \"{tree_id}\" is defined twice (first at {first.file}:{first.line})")
         return
     for attr in el.attrs:
         if attr not in ("ID", "_fullpath"):

@@ -18,7 +18,7 @@ from executive.errors import UsageError
 
 
 def register(subparsers) -> None:
-    from perception.csl_yolo.train import add_arguments
+    from perception.csl_yolo.options import add_arguments
 
     parser = subparsers.add_parser("csl-yolo", help="train CSL-YOLO (oriented grasp rectangles)")
     add_arguments(parser)
@@ -29,7 +29,8 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from perception.csl_yolo.train import args_from_namespace, train
+    from perception.csl_yolo.options import args_from_namespace
+    from perception.csl_yolo.train import train
     from perception.dataset.layout import DatasetIndex
 
     try:

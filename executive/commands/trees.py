@@ -53,7 +53,7 @@ def models_command(args: argparse.Namespace, registry: NodeRegistry | None = Non
         try:
             changed = refresh_model(path, registry)
         except OSError as e:
-            raise UsageError(f"{path}: cannot rewrite the file: {e.strerror or e}") from None
+            raise UsageError(f"{path}: cannot update the file: {e.strerror or e}") from None
         except ValueError as e:
             raise UsageError(str(e)) from None
         print(f"{path}: {'model refreshed' if changed else 'model already current'}")

@@ -1,0 +1,321 @@
+"""Jerk-limited joint trajectories with Ruckig, and the segments of a pick-and-place.
+
+`plan_segment` is one Ruckig offline calculation from rest to rest (phase-synchronised, so the joints
+move along a straight line in joint space and arrive together), sampled at the physics rate. Ruckig
+community ignores position limits and cannot plan through waypoints offline, so Cartesian moves are
+chained rest-to-rest segments between IK points on the straight line, and every trajectory is checked
+by robot.validation.
+
+`plan_pick` turns a grasp pose and a drop pose into named, individually validated segments:
+
+  to_pregrasp  joint move from the current configuration to the pre-grasp pose (backed off along the approach)
+  approach     straight line along the approach down to the grasp pose       → executive CLOSES the gripper
+  lift         straight up by lift_height
+  transfer     joint move to the drop (release) pose                          → executive OPENS the gripper
+  retreat      straight up by retreat_height
+
+Each segment starts exactly where the previous one ends. The executive closes the gripper between
+"approach" and "lift" and opens it between "transfer" and "retreat" (`PlannedSegment.gripper_after`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import ruckig
+
+from robot.grasp_pose import offset_along_approach, offset_vertical, prefer_symmetric
+from robot.kinematics import Kinematics, rotation_error
+from robot.limits import Limits
+from robot.types import Pose, Trajectory
+from robot.validation import ValidationReport, validate
+
+# MoveIt's policy for a failing Ruckig segment: stretch it by 1.1× at a time, up to 10×.
+_STRETCH_STEP = 1.1
+_STRETCH_MAX = 10.0
+# Between neighbouring IK points of a Cartesian line no joint may turn more than this: a larger step
+# means the IK jumped to another branch, not that the arm moves along the line.
+MAX_JOINT_STEP_RAD = 0.5
+# A Cartesian line whose joint-space chain strays from the line is re-planned with twice the points.
+_MAX_CARTESIAN_STEPS = 40
+
+
+class PlanError(Exception):
+    """Planning failed: which segment, which waypoint, and why (validation reasons when it was rejected)."""
+
+    def __init__(self, message: str, segment: str | None = None, waypoint: str | None = None,
+                 reasons: list[str] | None = None) -> None:
+        super().__init__(message)
+        self.segment = segment
+        self.waypoint = waypoint
+        self.reasons = list(reasons or [])
+
+
+@dataclass
+class PlannedSegment:
+    """One validated trajectory; gripper_after is "close", "open" or None (what the executive does next)."""
+
+    name: str
+    trajectory: Trajectory
+    report: ValidationReport
+    gripper_after: str | None = None
+
+
+@dataclass
+class PickPlan:
+    """The segments of one pick-and-place, in execution order, with the key configurations."""
+
+    segments: list[PlannedSegment]
+    grasp_pose: Pose
+    drop_pose: Pose
+    q_grasp: np.ndarray
+    q_drop: np.ndarray
+
+    @property
+    def names(self) -> list[str]:
+        return [s.name for s in self.segments]
+
+    @property
+    def duration(self) -> float:
+        return float(sum(s.trajectory.duration for s in self.segments))
+
+    def __getitem__(self, name: str) -> PlannedSegment:
+        for s in self.segments:
+            if s.name == name:
+                return s
+        raise KeyError(f"no segment {name!r}; the plan has {self.names}")
+
+
+# ---------------------------------------------------------------------------------------------- Ruckig
+def calculate_segment(q_start: np.ndarray, q_goal: np.ndarray, limits: Limits) -> ruckig.Trajectory:
+    """Ruckig offline: rest-to-rest from q_start to q_goal, phase-synchronised, duration a multiple of the
+    sample period. A failing calculation is retried with the limits lowered (the motion stretched) by
+    1.1× at a time up to 10×, as MoveIt does; if it still fails, PlanError names the Ruckig result."""
+    q_start = np.asarray(q_start, dtype=float)
+    q_goal = np.asarray(q_goal, dtype=float)
+    dof = limits.dof
+    if q_start.shape != (dof,) or q_goal.shape != (dof,):
+        raise PlanError(f"start and goal must have {dof} joint values, got {q_start.shape} and {q_goal.shape}")
+    if not (np.all(np.isfinite(q_start)) and np.all(np.isfinite(q_goal))):
+        raise PlanError("start or goal holds a non-finite joint value")
+    otg = ruckig.Ruckig(dof, limits.sample_period)
+    inp = ruckig.InputParameter(dof)
+    inp.current_position = q_start.tolist()
+    inp.current_velocity = [0.0] * dof
+    inp.current_acceleration = [0.0] * dof
+    inp.target_position = q_goal.tolist()
+    inp.target_velocity = [0.0] * dof
+    inp.target_acceleration = [0.0] * dof
+    inp.synchronization = ruckig.Synchronization.Phase
+    inp.duration_discretization = ruckig.DurationDiscretization.Discrete
+    traj = ruckig.Trajectory(dof)
+    stretch = 1.0
+    last = None
+    while stretch <= _STRETCH_MAX + 1e-9:
+        inp.max_velocity = (limits.max_velocity / stretch).tolist()
+        inp.max_acceleration = (limits.max_acceleration / stretch**2).tolist()
+        inp.max_jerk = (limits.max_jerk / stretch**3).tolist()
+        try:
+            last = otg.calculate(inp, traj)
+        except ruckig.RuckigError as e:
+            raise PlanError(f"Ruckig rejected the input: {str(e).strip()}") from e
+        # An offline calculation that succeeded reports Working (Finished is for online updates).
+        if last in (ruckig.Result.Working, ruckig.Result.Finished):
+            return traj
+        stretch *= _STRETCH_STEP
+    raise PlanError(f"Ruckig failed ({last.name if last is not None else 'no result'}) even stretched 10x")
+
+
+def sample_segment(traj: ruckig.Trajectory, limits: Limits, name: str = "segment") -> Trajectory:
+    """Sample a Ruckig trajectory at k · sample_period, k = 0 … duration / sample_period (inclusive).
+
+    Each joint's profile is seven constant-jerk phases; they are evaluated for all samples at once with
+    numpy (`at_time` per sample costs ~5 µs, i.e. milliseconds per segment). Profiles with a brake
+    phase (never the case from rest) fall back to `at_time`.
+    """
+    dt = limits.sample_period
+    n = int(round(traj.duration / dt)) + 1
+    dof = limits.dof
+    ts = np.arange(n) * dt
+    profiles = traj.profiles[-1] if len(traj.profiles) == 1 else None
+    if profiles is not None and all(pr.brake.duration == 0.0 for pr in profiles):
+        pos, vel, acc = np.empty((n, dof)), np.empty((n, dof)), np.empty((n, dof))
+        for j, pr in enumerate(profiles):
+            pos[:, j], vel[:, j], acc[:, j] = _evaluate_profile(pr, ts)
+    else:
+        pos, vel, acc = np.empty((n, dof)), np.empty((n, dof)), np.empty((n, dof))
+        for k in range(n):
+            pos[k], vel[k], acc[k] = traj.at_time(ts[k])
+    vel[-1] = 0.0  # the profile ends at rest; remove the last float dust so "end at rest" is exact
+    acc[-1] = 0.0
+    return Trajectory(ts, pos, vel, acc, [(name, 0, n)])
+
+
+def _evaluate_profile(profile, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity, acceleration of one Ruckig profile (7 constant-jerk phases) at times ts."""
+    starts = np.concatenate([[0.0], np.cumsum(profile.t)])
+    jerk = np.append(np.asarray(profile.j, dtype=float), 0.0)  # after the last phase: hold the final state
+    a0, v0, p0 = (np.asarray(x, dtype=float) for x in (profile.a, profile.v, profile.p))
+    k = np.clip(np.searchsorted(starts, ts, side="right") - 1, 0, len(starts) - 1)
+    h = ts - starts[k]
+    j = jerk[k]
+    acc = a0[k] + h * j
+    vel = v0[k] + h * (a0[k] + h * j / 2.0)
+    pos = p0[k] + h * (v0[k] + h * (a0[k] / 2.0 + h * j / 6.0))
+    return pos, vel, acc
+
+
+def plan_segment(q_start: np.ndarray, q_goal: np.ndarray, limits: Limits, name: str = "segment") -> Trajectory:
+    """One jerk-limited rest-to-rest joint move, sampled at the physics rate (not yet validated)."""
+    return sample_segment(calculate_segment(q_start, q_goal, limits), limits, name)
+
+
+def concatenate(parts: list[Trajectory], name: str) -> Trajectory:
+    """Chain trajectories that meet at rest into one, dropping each join's repeated sample; one segment name."""
+    if not parts:
+        raise PlanError(f"{name}: nothing to concatenate")
+    pos = [parts[0].positions] + [p.positions[1:] for p in parts[1:]]
+    vel = [parts[0].velocities] + [p.velocities[1:] for p in parts[1:]]
+    acc = [parts[0].accelerations] + [p.accelerations[1:] for p in parts[1:]]
+    positions = np.concatenate(pos)
+    n = positions.shape[0]
+    dt = float(parts[0].times[1] - parts[0].times[0]) if len(parts[0].times) > 1 else _period_of(parts)
+    return Trajectory(np.arange(n) * dt, positions, np.concatenate(vel), np.concatenate(acc), [(name, 0, n)])
+
+
+def _period_of(parts: list[Trajectory]) -> float:
+    for p in parts:
+        if len(p.times) > 1:
+            return float(p.times[1] - p.times[0])
+    return 1.0
+
+
+# ---------------------------------------------------------------------------------------------- Cartesian
+def _interpolate(t0: np.ndarray, t1: np.ndarray, s: float) -> np.ndarray:
+    """Pose s ∈ [0, 1] of the way from t0 to t1: position linear, rotation along the geodesic."""
+    w = rotation_error(t1[:3, :3], t0[:3, :3]) * s
+    angle = float(np.linalg.norm(w))
+    r = np.eye(3)
+    if angle > 1e-12:
+        k = w / angle
+        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        r = np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * kx @ kx
+    out = np.eye(4)
+    out[:3, :3] = r @ t0[:3, :3]
+    out[:3, 3] = (1 - s) * t0[:3, 3] + s * t1[:3, 3]
+    return out
+
+
+def plan_cartesian(kin: Kinematics, q_start: np.ndarray, goal: Pose, limits: Limits, name: str,
+                   steps: int = 1) -> tuple[Trajectory, np.ndarray]:
+    """A straight end-effector line from FK(q_start) to goal: IK at `steps` evenly spaced points along it
+    (each seeded by the previous), joined by chained rest-to-rest Ruckig segments (each a straight line in
+    joint space). While the sampled path strays from the line by more than limits.max_line_deviation,
+    the line is re-planned with twice the points (typically 2 for a 10 cm approach at 1 mm), so the
+    path is as straight as required with as few stops as possible.
+    Returns the trajectory and the final configuration; raises PlanError naming the failing waypoint."""
+    q_start = np.asarray(q_start, dtype=float)
+    t0 = kin.fk(q_start)
+    t1 = goal.matrix()
+    p0, p1 = t0[:3, 3], t1[:3, 3]
+    n = max(1, int(steps))
+    while True:
+        qs = [q_start]
+        jumped = None
+        for k in range(1, n + 1):
+            target = _interpolate(t0, t1, k / n)
+            res = kin.ik(target, qs[-1])
+            if not res.ok:
+                raise PlanError(f"{name}: waypoint {k}/{n} at {np.round(target[:3, 3], 3).tolist()} has no IK: "
+                                f"{res.reason}", segment=name, waypoint=f"{k}/{n}")
+            jump = np.abs(res.q - qs[-1])
+            if float(jump.max()) > MAX_JOINT_STEP_RAD:
+                j = int(np.argmax(jump))
+                jumped = (f"{name}: waypoint {k}/{n}: {kin.joint_names[j]} would turn {jump[j]:.2f} rad between "
+                          f"neighbouring points (an IK branch change near a singularity)", f"{k}/{n}")
+                break
+            qs.append(res.q)
+        if jumped is None:
+            parts = [plan_segment(a, b, limits, name) for a, b in zip(qs[:-1], qs[1:], strict=True)]
+            traj = concatenate(parts, name)
+            deviation = _line_deviation(kin, traj.positions, p0, p1)
+            if deviation <= limits.max_line_deviation:
+                return traj, qs[-1]
+        if n * 2 > _MAX_CARTESIAN_STEPS:
+            if jumped is not None:
+                raise PlanError(jumped[0], segment=name, waypoint=jumped[1])
+            raise PlanError(f"{name}: the path strays {deviation * 1000:.1f} mm from the straight line even with "
+                            f"{n} waypoints (at most {limits.max_line_deviation * 1000:.1f} mm)", segment=name)
+        n *= 2
+
+
+def _line_deviation(kin: Kinematics, positions: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> float:
+    pts = kin.frames_batch(positions)[:, -1, :3, 3]
+    d = p1 - p0
+    length2 = float(d @ d)
+    if length2 < 1e-18:
+        return float(np.max(np.linalg.norm(pts - p0, axis=1)))
+    s = np.clip((pts - p0) @ d / length2, 0.0, 1.0)
+    return float(np.max(np.linalg.norm(pts - (p0 + s[:, None] * d), axis=1)))
+
+
+# ---------------------------------------------------------------------------------------------- pick
+def _checked(name: str, traj: Trajectory, q_before: np.ndarray, limits: Limits, kin: Kinematics,
+             gripper_after: str | None = None) -> PlannedSegment:
+    report = validate(traj, q_before, limits, kin)
+    if not report.ok:
+        raise PlanError(f"{name}: trajectory rejected: {report}", segment=name, reasons=report.reasons)
+    return PlannedSegment(name, traj, report, gripper_after)
+
+
+def _ik_or_raise(kin: Kinematics, pose: Pose, q_seed: np.ndarray, segment: str, waypoint: str) -> np.ndarray:
+    res = kin.ik(pose.matrix(), q_seed)
+    if not res.ok:
+        raise PlanError(f"{segment}: {waypoint} pose at {np.round(pose.position, 3).tolist()} has no IK: {res.reason}",
+                        segment=segment, waypoint=waypoint)
+    return res.q
+
+
+def plan_pick(
+    kin: Kinematics,
+    q_current: np.ndarray,
+    grasp_pose: Pose,
+    drop_pose: Pose,
+    limits: Limits,
+    pregrasp_height: float = 0.10,
+    lift_height: float = 0.15,
+    retreat_height: float = 0.10,
+    cartesian_steps: int = 1,
+    symmetric: bool = True,
+) -> PickPlan:
+    """Plan to_pregrasp, approach, lift, transfer, retreat (see the module docstring); every segment
+    validated against the end of the one before. With symmetric=True the grasp and the drop pose may
+    be turned by π about their approach (same parallel-jaw grasp) to spare the wrist a half turn.
+    cartesian_steps is the first number of IK points tried on each straight line (see plan_cartesian).
+    Raises PlanError naming the segment and waypoint at fault."""
+    q_current = np.asarray(q_current, dtype=float)
+    if symmetric:
+        grasp_pose = prefer_symmetric(grasp_pose, q_current, kin)
+    pregrasp = offset_along_approach(grasp_pose, -pregrasp_height)
+    q_pre = _ik_or_raise(kin, pregrasp, q_current, "to_pregrasp", "pregrasp")
+    segments = [_checked("to_pregrasp", plan_segment(q_current, q_pre, limits, "to_pregrasp"), q_current, limits, kin)]
+
+    traj, q_grasp = plan_cartesian(kin, q_pre, grasp_pose, limits, "approach", cartesian_steps)
+    segments.append(_checked("approach", traj, q_pre, limits, kin, gripper_after="close"))
+
+    traj, q_lift = plan_cartesian(kin, q_grasp, offset_vertical(grasp_pose, lift_height), limits, "lift",
+                                  cartesian_steps)
+    segments.append(_checked("lift", traj, q_grasp, limits, kin))
+
+    if symmetric:
+        drop_pose = prefer_symmetric(drop_pose, q_lift, kin)
+    q_drop = _ik_or_raise(kin, drop_pose, q_lift, "transfer", "drop")
+    segments.append(_checked("transfer", plan_segment(q_lift, q_drop, limits, "transfer"), q_lift, limits, kin,
+                             gripper_after="open"))
+
+    traj, _ = plan_cartesian(kin, q_drop, offset_vertical(drop_pose, retreat_height), limits, "retreat",
+                             cartesian_steps)
+    segments.append(_checked("retreat", traj, q_drop, limits, kin))
+    return PickPlan(segments, grasp_pose, drop_pose, q_grasp, q_drop)
