@@ -17,7 +17,7 @@ import numpy as np
 
 from perception.types import GraspRect, StackGraph
 from robot.interfaces import Backend
-from robot.kinematics import Kinematics
+from robot.kinematics import OBSERVE_Q, Kinematics
 from robot.limits import Limits
 
 WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "perception" / "weights"
@@ -82,7 +82,7 @@ class RunSettings:
     """Numbers of the task that are not the policy's (the policy's live in the tree file)."""
 
     drop_position: tuple[float, float, float] = (0.30, 0.25, 0.18)
-    observe_q: tuple[float, ...] = (1.5708, 2.9248, 1.002, 4.2032, 1.4458, 1.3233)
+    observe_q: tuple[float, ...] = tuple(OBSERVE_Q)
     tick_hz: float = 20.0
     seed: int = 0
 

@@ -139,7 +139,11 @@ class RunRecorder:
         if self.logger is None:
             return
         stamp = self.now_ns()
-        self.logger.tick(tick, stamp, tree.snapshot(), tree.blackboard_activity(), status.value)
+        activity = [
+            {"key": a["key"], "access": a["op"], "value": a["value"], "client": f"{a['node']}.{a['port']}"}
+            for a in tree.blackboard_activity()
+        ]
+        self.logger.tick(tick, stamp, tree.snapshot(), activity, status.value)
         backend = self.ctx.backend
         js = backend.arm.joint_state()
         self.logger.joint_state(stamp, list(js.names), js.position, js.velocity)

@@ -6,12 +6,14 @@ with xml.etree and evaluated with numpy, so planning needs no simulator at run t
 End-effector frame (`j2n6s200_end_effector`, Kinova's: 0.16 m beyond joint 6, rpy π 0 π/2):
   +z is the approach direction (out of the palm, along joint 6's axis away from the wrist),
   +x is the finger closing axis (finger 1 on +x, finger 2 on −x), +y = z × x.
-Its origin is the grasp point, the midpoint between the finger pads. Joint 6 rotates about the approach
-axis, so a pose turned by π about its z is the same parallel-jaw grasp with q6 changed by π.
+Its origin is the grasp point: on the closing axis midway between the finger pads, where their inner
+faces meet when closed, `FINGERTIP_BEYOND_EE_M` (12 mm) short of the pad tips along the approach.
+Joint 6 rotates about the approach axis, so a pose turned by π about its z is the same parallel-jaw
+grasp with q6 changed by π.
 
 The hand is modelled with two PRISMATIC fingers (a documented approximation of Kinova's revolute
-fingers): each moves 0 (open) … 0.0425 m towards the centre along the end-effector x axis; the pads
-(0.045 m long along z) reach `FINGERTIP_BEYOND_EE_M` beyond the grasp point along the approach.
+fingers): each moves 0 (open) … 0.0425 m towards the centre along the end-effector x axis (85 mm
+opening); the pad geometry is robot/gripper_geometry.py's, which the URDF mirrors (a test checks it).
 
 IK: Levenberg–Marquardt damped least squares on the 6-D pose error; the limited joints (2, 3) are
 clamped to their URDF limits at every step; the continuous joints (1, 4, 5, 6) are unwrapped at the
@@ -38,14 +40,14 @@ EE_LINK = "j2n6s200_end_effector"
 # Finger pad geometry (mirrors the URDF, see robot/gripper_geometry.py): how far the pads reach beyond
 # the grasp point along +z, half the pad width along y, the outer face of an open pad along x.
 FINGERTIP_BEYOND_EE_M = KG2.pad_below_ee_m
-PAD_HALF_WIDTH_M = 0.010
-OPEN_PAD_OUTER_X_M = 0.0545
+PAD_HALF_WIDTH_M = KG2.pad_width_m / 2
+OPEN_PAD_OUTER_X_M = KG2.max_opening_m / 2 + KG2.pad_thickness_m
 
 # Kinova's "Home" (the arm's MoveHome position): end effector near (0.21, −0.26, 0.51) m.
 HOME_Q = np.array([4.8047, 2.9248, 1.002, 4.2032, 1.4458, 1.3233])
 # Arm folded like Home but turned by joint 1 to the +y side, away from the pile around (0, −0.5, 0)
 # and out of the view of a camera looking down on it from (0, −0.5, 0.8): end effector near
-# (−0.03, 0.34, 0.51) m, every link at least ~0.7 m horizontally from the pile centre.
+# (0.00, 0.33, 0.51) m; every link stays outside the D435's view cone (tests/robot/test_kinematics.py).
 OBSERVE_Q = np.array([2.3500, 2.9248, 1.002, 4.2032, 1.4458, 1.3233])
 
 

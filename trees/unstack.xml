@@ -48,4 +48,110 @@
       </Sequence>
     </RetryUntilSuccessful>
   </BehaviorTree>
+  <TreeNodesModel>
+    <Action ID="ComputeGraspPose">
+      <input_port name="grasp" type="GraspRect">the chosen rectangle</input_port>
+      <input_port name="frame" type="RGBDFrame">the frame with the depth image</input_port>
+      <output_port name="grasp_pose" type="Pose">end-effector pose at the grasp</output_port>
+      <output_port name="opening" type="float" default="{opening}">finger opening for the approach (m)</output_port>
+      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them. FAILURE when the grasp does not fit.</description>
+    </Action>
+    <Action ID="DetectGrasps">
+      <input_port name="frame" type="RGBDFrame">the frame to detect grasps in</input_port>
+      <input_port name="source" type="str" default="csl_yolo">csl_yolo | ground_truth</input_port>
+      <input_port name="weights" type="str" default="csl-yolo-twin.safetensors">CSL-YOLO weights file</input_port>
+      <output_port name="grasps" type="GraspRects">list of GraspRect, best first</output_port>
+      <description>Detect grasp rectangles (x, y, h, w, θ). source=csl_yolo runs CSL-YOLO on the colour image; source=ground_truth uses the twin's geometric grasps (oracle baseline, twin only).</description>
+    </Action>
+    <Action ID="DetectStack">
+      <input_port name="frame" type="RGBDFrame">the frame to reason about</input_port>
+      <input_port name="source" type="str" default="grrn">grrn | ground_truth</input_port>
+      <input_port name="weights" type="str" default="grrn-twin-small.safetensors">GrRN weights file</input_port>
+      <input_port name="score_threshold" type="float" default="0.5">keep detections scoring at least this</input_port>
+      <output_port name="graph" type="StackGraph">detections and adjacency probabilities</output_port>
+      <description>Detect the objects and predict who rests on whom. source=grrn runs the GrRN network on the colour image; source=ground_truth reads the twin's exact scene (oracle baseline, twin only).</description>
+    </Action>
+    <Action ID="ExecuteTrajectory">
+      <input_port name="plan" type="PickPlan">the validated plan</input_port>
+      <input_port name="segment" type="str">segment name: to_pregrasp, approach, lift, transfer, retreat, to_observe</input_port>
+      <input_port name="pick_target" type="int" default="-1">the object being picked (for the safety log), -1 none</input_port>
+      <description>Execute one segment of a plan. It is validated again against the arm's state right now (nothing moves on an unvalidated trajectory); RUNNING while the arm moves, SUCCESS at the end, FAILURE if rejected or late. Halting it stops the arm.</description>
+    </Action>
+    <Action ID="Grip">
+      <input_port name="force" type="float" default="20.0">force limit per finger (N)</input_port>
+      <description>Close the hand with a force limit; SUCCESS once the fingers have stopped (on an object or closed).</description>
+    </Action>
+    <Condition ID="IsPileCleared">
+      <input_port name="graph" type="StackGraph">the latest scene</input_port>
+      <input_port name="min_objects" type="int" default="1">fewer detections than this counts as cleared</input_port>
+      <description>SUCCESS when fewer than min_objects objects are detected.</description>
+    </Condition>
+    <Action ID="Perceive">
+      <output_port name="frame" type="RGBDFrame">the new frame</output_port>
+      <description>Capture an RGB-D frame (colour, depth in metres, intrinsics, camera pose in the base frame).</description>
+    </Action>
+    <Action ID="PlanPick">
+      <input_port name="grasp_pose" type="Pose">end-effector pose at the grasp</input_port>
+      <input_port name="opening" type="float" default="0.085">finger opening needed (m); informs the log</input_port>
+      <input_port name="pregrasp_height" type="float" default="0.1">pre-grasp distance above the grasp (m)</input_port>
+      <input_port name="lift_height" type="float" default="0.15">lift after closing (m)</input_port>
+      <output_port name="plan" type="PickPlan">the validated segments</output_port>
+      <description>Plan the pick-and-place from the arm's current state: to_pregrasp, approach, lift, transfer to the drop zone, retreat, and back to the observe pose (to_observe); each a validated Ruckig trajectory.</description>
+    </Action>
+    <Action ID="PlanToObserve">
+      <output_port name="plan" type="PickPlan">a plan with the single segment 'to_observe'</output_port>
+      <description>Plan a validated joint move from the current state back to the observe pose (segment 'to_observe').</description>
+    </Action>
+    <Action ID="Release">
+      <description>Open the hand fully; SUCCESS once the fingers have stopped.</description>
+    </Action>
+    <Action ID="SelectGrasp">
+      <input_port name="graph" type="StackGraph">detections</input_port>
+      <input_port name="target" type="int">index of the target object</input_port>
+      <input_port name="grasps" type="GraspRects">detected grasp rectangles</input_port>
+      <input_port name="frame" type="RGBDFrame">the frame the rectangles come from</input_port>
+      <input_port name="min_overlap" type="float" default="0.5">K(o, g) threshold</input_port>
+      <output_port name="grasp" type="GraspRect">the chosen rectangle</output_port>
+      <inout_port name="tried" type="any" default="{tried_grasps}">rectangles already tried on this frame</inout_port>
+      <description>Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) &gt; min_overlap belong to the object, the one nearest the box centre wins. Skips rectangles already tried on this frame.</description>
+    </Action>
+    <Action ID="SelectRandom">
+      <input_port name="graph" type="StackGraph">detections</input_port>
+      <input_port name="frame" type="RGBDFrame">the frame the graph comes from</input_port>
+      <input_port name="seed" type="int" default="0">random seed</input_port>
+      <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
+      <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
+      <output_port name="decision" type="any" default="{target_decision}">candidates and reasons</output_port>
+      <description>Baseline: choose any detected object at random (seeded by the port and the frame time).</description>
+    </Action>
+    <Action ID="SelectTarget">
+      <input_port name="graph" type="StackGraph">detections and adjacency probabilities</input_port>
+      <input_port name="frame" type="RGBDFrame">the frame the graph comes from</input_port>
+      <input_port name="edge_threshold" type="float" default="0.5">probability above which an edge exists</input_port>
+      <input_port name="cover_threshold" type="float" default="0.5">max P(k→i) for object i to count as uncovered</input_port>
+      <input_port name="rule" type="str" default="power">power | uncovered</input_port>
+      <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
+      <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
+      <output_port name="decision" type="any" default="{target_decision}">candidates, scores and reasons</output_port>
+      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Skips objects tried on this frame.</description>
+    </Action>
+    <Action ID="SelectTopmost">
+      <input_port name="graph" type="StackGraph">detections (the adjacency is ignored)</input_port>
+      <input_port name="frame" type="RGBDFrame">the frame with the depth image</input_port>
+      <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
+      <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
+      <output_port name="decision" type="any" default="{target_decision}">candidates, heights and reasons</output_port>
+      <description>Baseline without GrRN's relations: choose the object whose top is highest, measured in the depth image.</description>
+    </Action>
+    <Condition ID="VerifyHeld">
+      <description>SUCCESS when the fingers stopped short of closed: something is between them.</description>
+    </Condition>
+    <Condition ID="VerifyRemoved">
+      <input_port name="before" type="StackGraph">the scene the pick was planned on</input_port>
+      <input_port name="target" type="int">the picked object's index in `before`</input_port>
+      <input_port name="after" type="StackGraph">the scene after the pick</input_port>
+      <input_port name="iou" type="float" default="0.3">box IoU that counts as the same place (loose: objects the target hid grow)</input_port>
+      <description>Compare the scene before and after the pick: SUCCESS when no detection of the new frame sits where the target was (box IoU ≤ iou) and every other object is still found where it was (IoU &gt; iou).</description>
+    </Condition>
+  </TreeNodesModel>
 </root>

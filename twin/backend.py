@@ -15,6 +15,7 @@ import numpy as np
 import pybullet as pb
 
 from robot.interfaces import Backend
+from robot.kinematics import HOME_Q, OBSERVE_Q  # noqa: F401 - re-exported for the twin's users
 from robot.types import JointState, RGBDFrame, Trajectory
 from twin.camera import CameraModel, Lighting, render, to_frame
 from twin.world import DT, World
@@ -24,9 +25,6 @@ FINGER_JOINTS = ["j2n6s200_joint_finger_1", "j2n6s200_joint_finger_2"]
 EE_LINK = "j2n6s200_end_effector"
 FINGER_CLOSED_M = 0.0425
 FINGER_SPEED_M_S = 0.05
-# The Kinova home pose, and an "observe" pose that turns the arm away from the camera's view.
-HOME_Q = np.array([4.8047, 2.9248, 1.002, 4.2032, 1.4458, 1.3233])
-OBSERVE_Q = np.array([1.5708, 2.9248, 1.002, 4.2032, 1.4458, 1.3233])
 
 
 def _joint_map(world: World) -> dict[str, int]:

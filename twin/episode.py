@@ -15,7 +15,7 @@ import pybullet as pb
 from perception.types import Detection, GraspRect, StackGraph
 from twin.backend import OBSERVE_Q, TwinBackend
 from twin.camera import CameraModel, Lighting
-from twin.grasps import grasps_for_object
+from twin.grasps import grasps_for_object, visible_at_center
 from twin.ground_truth import masks_and_boxes, support_adjacency
 from twin.randomize import load_textures
 from twin.scene import MIN_VISIBLE_PIXELS, PileConfig, build_pile
@@ -151,11 +151,14 @@ class TwinEpisode:
         return StackGraph(dets, adj.astype(float)), [objs[k].index for k in keep]
 
     def ground_truth_grasps(self) -> list[GraspRect]:
+        """Geometric grasps of every pile object whose centre the last frame shows on that object."""
         rects: list[GraspRect] = []
         camera = self.backend.camera.model
+        seg = self.backend.camera.last_segmentation
         for o in self.pile_objects():
             for c in grasps_for_object(self.world.client, o.body, o.spec.shape, camera, self.world.table, self._rng):
-                rects.append(c.rect)
+                if seg is None or visible_at_center(c.rect, seg, o.body):
+                    rects.append(c.rect)
         return rects
 
     def object_states(self) -> list[dict]:

@@ -174,3 +174,10 @@ def project_grasp(
     d = b - a
     theta = wrap_angle_deg(float(np.degrees(np.arctan2(d[1], d[0]))))
     return GraspRect(float(c[0]), float(c[1]), float(np.linalg.norm(s2 - s1)), float(np.linalg.norm(d)), theta)
+
+
+def visible_at_center(rect: GraspRect, segmentation: np.ndarray, body: int) -> bool:
+    """The camera sees the object at the rectangle's centre (an oblique view can hide it behind another)."""
+    u, v = int(round(rect.cx)), int(round(rect.cy))
+    h, w = segmentation.shape
+    return 0 <= u < w and 0 <= v < h and int(segmentation[v, u]) == body

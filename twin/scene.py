@@ -14,7 +14,7 @@ import pybullet as pb
 
 from perception.dataset.labels import ObjectLabel, SceneLabel
 from twin.camera import CameraModel, Render, render
-from twin.grasps import GraspCandidate, grasps_for_object
+from twin.grasps import GraspCandidate, grasps_for_object, visible_at_center
 from twin.ground_truth import masks_and_boxes, support_adjacency
 from twin.objects import CATEGORIES, OW_TEST_INSTANCES, TRAIN_INSTANCES, ObjectSpec, instance_shape
 from twin.randomize import Appearance, apply_table, draw_appearance, random_rgba
@@ -151,6 +151,7 @@ def label_scene(world: World, pile: Pile, scene_id: str, rng: np.random.Generato
         mask[mask_all == k + 1] = obj.index
         p, q = world.pose(obj.body)
         gs = grasps_for_object(world.client, obj.body, obj.spec.shape, camera, world.table, rng)
+        gs = [c for c in gs if visible_at_center(c.rect, r.segmentation, obj.body)]
         grasps[obj.index] = gs
         g = [[c.rect.cx, c.rect.cy, c.rect.h, c.rect.w, c.rect.theta_deg] for c in gs]
         objects.append(

@@ -45,6 +45,14 @@ Override `reset_state()` only if the node keeps state that must not survive `Run
 
 Status.INVALID returned from `update()` means SKIPPED (BT.CPP's fourth status): controls go past a
 skipped child as if it were not there. Only builtins such as RunOnce should need it.
+
+Port misuse while ticking (reading an entry nothing wrote, a value of the wrong type) raises
+`TreeRuntimeError` whose message starts with `self.where()` (`file:line: ID 'name'`). To reject
+bad literal values when the file is validated, override the classmethod
+`check_ports(values, children) -> list[str]` (values: port → converted literal/default, or the
+`KeyRef` of a `{key}` binding). For unit tests, build a single node with
+`executive.bt.instantiate_node(cls, {"port": "{key}", ...}, context=..., clock=..., blackboard=...)`
+and tick it with `node.tick_once()`.
 """
 
 from __future__ import annotations

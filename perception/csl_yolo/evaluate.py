@@ -1,0 +1,28 @@
+"""Evaluate a GraspDetector on a twin dataset with the rectangle metric (perception.metrics.grasp)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from perception.csl_yolo.data import load_scene_truth, read_rgb
+from perception.csl_yolo.detector import GraspDetector
+from perception.dataset.layout import DatasetIndex
+from perception.metrics.grasp import GraspScore
+
+
+def evaluate(detector: GraspDetector, root: str | Path, limit: int = 0, progress: bool = True) -> dict:
+    """{"image_top1", "object_top1", "images", "objects"} over the dataset's scenes (the first
+    `limit` if > 0). ValueError names the dataset file that could not be read."""
+    from tqdm import tqdm
+
+    root = Path(root)
+    scene_ids = DatasetIndex.load(root).scene_ids
+    if limit > 0:
+        scene_ids = scene_ids[:limit]
+    score = GraspScore()
+    for sid in tqdm(scene_ids, desc="eval csl-yolo", disable=not progress, file=sys.stderr, dynamic_ncols=True):
+        truth = load_scene_truth(root, sid)
+        preds = detector.predict(read_rgb(truth.image))
+        score.add(preds, [(o.box_xyxy, o.rects) for o in truth.objects])
+    return score.result()

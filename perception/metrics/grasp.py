@@ -1,0 +1,84 @@
+"""The rectangle metric for grasp detection (Cornell convention, paper §4.4).
+
+A predicted rectangle is correct for a ground-truth rectangle when
+  1. their angles differ by at most 30° (≤ 30°), compared modulo 180°, and
+  2. their Jaccard index |A ∩ B| / |A ∪ B| is strictly greater than 0.25, computed exactly on
+     the rotated polygons (perception.csl_yolo.rotated, no rasterisation).
+
+image_top1 (Cornell's protocol): per image, the highest-scoring prediction is correct if it
+matches any ground-truth rectangle of the image.
+object_top1: per ground-truth object, the highest-scoring prediction associated with it by
+K(o, g) = area(box_o ∩ g) / area(g) > 0.5 is correct if it matches one of that object's
+rectangles; an object with no associated prediction counts as a miss.
+Images (objects) without ground-truth rectangles are left out of the counts.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from perception.csl_yolo.rotated import rotated_iou
+from perception.grasp_association import ASSOCIATION_THRESHOLD, grasp_object_overlap
+from perception.grasp_convert import angle_diff_deg
+from perception.types import GraspRect
+
+ANGLE_TOLERANCE_DEG = 30.0  # inclusive: a difference of exactly 30° passes
+JACCARD_THRESHOLD = 0.25  # exclusive: the IoU must exceed it
+
+
+def rectangle_correct(pred: GraspRect, truth: GraspRect) -> bool:
+    """The rectangle metric for one pair."""
+    if angle_diff_deg(pred.theta_deg, truth.theta_deg) > ANGLE_TOLERANCE_DEG:
+        return False
+    return rotated_iou(pred, truth) > JACCARD_THRESHOLD
+
+
+def matches_any(pred: GraspRect, truths: Sequence[GraspRect]) -> bool:
+    return any(rectangle_correct(pred, t) for t in truths)
+
+
+def _best(preds: Sequence[GraspRect]) -> GraspRect | None:
+    return max(preds, key=lambda r: r.score) if preds else None
+
+
+def image_top1(preds: Sequence[GraspRect], truths: Sequence[GraspRect]) -> bool:
+    """Cornell top-1 for one image: the best-scoring prediction matches any ground truth."""
+    best = _best(preds)
+    return best is not None and matches_any(best, truths)
+
+
+def object_top1(preds: Sequence[GraspRect], box_xyxy: Sequence[float], truths: Sequence[GraspRect]) -> bool:
+    """Top-1 for one object: the best-scoring prediction with K(o, g) > 0.5 matches its rectangles."""
+    associated = [p for p in preds if grasp_object_overlap(box_xyxy, p) > ASSOCIATION_THRESHOLD]
+    best = _best(associated)
+    return best is not None and matches_any(best, truths)
+
+
+@dataclass
+class GraspScore:
+    """Accumulates both top-1 accuracies over a dataset."""
+
+    images: int = 0
+    image_hits: int = 0
+    objects: int = 0
+    object_hits: int = 0
+
+    def add(self, preds: Sequence[GraspRect], objects: Sequence[tuple[Sequence[float], Sequence[GraspRect]]]) -> None:
+        """One image: its predictions and its objects as (box_xyxy, ground-truth rectangles)."""
+        all_truths = [r for _, rects in objects for r in rects]
+        if all_truths:
+            self.images += 1
+            self.image_hits += image_top1(preds, all_truths)
+        for box, rects in objects:
+            if rects:
+                self.objects += 1
+                self.object_hits += object_top1(preds, box, rects)
+
+    def result(self) -> dict:
+        return {
+            "image_top1": self.image_hits / self.images if self.images else 0.0,
+            "object_top1": self.object_hits / self.objects if self.objects else 0.0,
+            "images": self.images,
+            "objects": self.objects,
+        }

@@ -1,0 +1,1 @@
+"""Tests of the run log (executive/runlog) and `executive replay`."""

@@ -1,0 +1,62 @@
+"""The rectangle metric: angle ≤ 30° (mod 180°) and exact Jaccard > 0.25; image- and object-wise top-1."""
+
+from dataclasses import replace
+
+import pytest
+
+from perception.metrics.grasp import GraspScore, image_top1, object_top1, rectangle_correct
+from perception.types import GraspRect
+
+GT = GraspRect(50, 50, 10, 40, 0)
+
+
+def test_angle_boundary_is_inclusive_at_30_degrees():
+    assert rectangle_correct(GraspRect(50, 50, 10, 40, 30), GT)
+    assert not rectangle_correct(GraspRect(50, 50, 10, 40, 30.5), GT)
+    assert rectangle_correct(GraspRect(50, 50, 10, 40, -30), GT)
+
+
+def test_angle_compared_modulo_180():
+    g = GraspRect(50, 50, 10, 40, -85)
+    assert rectangle_correct(GraspRect(50, 50, 10, 40, 85), g)  # 10° apart across the boundary
+
+
+def test_jaccard_must_exceed_a_quarter():
+    # shifting a 40×10 rectangle along its long side by s gives IoU (40 − s)/(40 + s)
+    # IoU = 0.25 exactly at s = 24; slightly less shift passes, slightly more fails
+    assert rectangle_correct(GraspRect(50 + 23.9, 50, 10, 40, 0), GT)
+    assert not rectangle_correct(GraspRect(50 + 24.0, 50, 10, 40, 0), GT)
+    assert not rectangle_correct(GraspRect(50 + 24.1, 50, 10, 40, 0), GT)
+
+
+def test_image_top1_judges_only_the_best_scoring_prediction():
+    good = GraspRect(50, 50, 10, 40, 5, score=0.4)
+    bad = GraspRect(150, 50, 10, 40, 0, score=0.9)
+    assert not image_top1([good, bad], [GT])
+    assert image_top1([replace(good, score=0.95), bad], [GT])
+    assert not image_top1([], [GT])
+
+
+def test_object_top1_uses_association_and_the_objects_own_rectangles():
+    box_a, box_b = (20, 30, 80, 70), (120, 30, 180, 70)
+    gt_a, gt_b = GT, GraspRect(150, 50, 10, 40, 90)
+    pa = GraspRect(51, 50, 10, 38, 3, score=0.5)  # on A, right
+    pb = GraspRect(150, 50, 10, 40, 0, score=0.9)  # on B, wrong angle (90° off)
+    assert object_top1([pa, pb], box_a, [gt_a])
+    assert not object_top1([pa, pb], box_b, [gt_b])
+    assert not object_top1([pb], box_a, [gt_a])  # nothing associated with A
+    score = GraspScore()
+    score.add([pa, pb], [(box_a, [gt_a]), (box_b, [gt_b]), ((0, 0, 5, 5), [])])
+    assert score.result() == {"image_top1": 0.0, "object_top1": 0.5, "images": 1, "objects": 2}
+    score.add([], [((0, 0, 5, 5), [])])  # an image without rectangles is not counted
+    assert score.result()["images"] == 1
+
+
+def test_empty_score():
+    assert GraspScore().result() == {"image_top1": 0.0, "object_top1": 0.0, "images": 0, "objects": 0}
+
+
+@pytest.mark.parametrize("theta", [-90, -45, 0, 45, 89])
+def test_a_rectangle_matches_itself(theta):
+    r = GraspRect(10, 10, 5, 20, theta)
+    assert rectangle_correct(r, r)

@@ -1,0 +1,136 @@
+"""Ruckig segments and the pick-and-place plan: limits, synchronisation, continuity, straight lines."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from robot.grasp_pose import approach_direction, tilted_grasp, top_down_grasp
+from robot.kinematics import HOME_Q, OBSERVE_Q, Kinematics
+from robot.limits import load_limits
+from robot.planning import PlanError, calculate_segment, plan_cartesian, plan_pick, plan_segment, sample_segment
+from robot.validation import validate
+
+DROP = top_down_grasp([0.40, -0.20, 0.15], 0.0)
+
+
+@pytest.fixture(scope="module")
+def kin() -> Kinematics:
+    return Kinematics.from_urdf()
+
+
+@pytest.fixture(scope="module")
+def limits():
+    return load_limits()
+
+
+def test_segment_is_rest_to_rest_within_limits_at_the_physics_rate(limits):
+    q0, q1 = OBSERVE_Q, HOME_Q + np.array([0.3, -0.2, 0.4, 1.0, -0.5, 2.0])
+    traj = plan_segment(q0, q1, limits, "move")
+    dt = 1 / 240
+    assert traj.segments == [("move", 0, len(traj.times))]
+    np.testing.assert_allclose(traj.times, np.arange(len(traj.times)) * dt, atol=1e-12)
+    np.testing.assert_allclose(traj.positions[0], q0, atol=1e-12)
+    np.testing.assert_allclose(traj.positions[-1], q1, atol=1e-9)
+    assert np.all(traj.velocities[[0, -1]] == 0.0) and np.all(np.abs(traj.accelerations[[0, -1]]) < 1e-9)
+    assert np.all(np.abs(traj.velocities) <= limits.max_velocity * (1 + 1e-6))
+    assert np.all(np.abs(traj.accelerations) <= limits.max_acceleration * (1 + 1e-6))
+    jerk = np.abs(np.diff(traj.accelerations, axis=0)) / dt
+    assert np.all(jerk <= limits.max_jerk * 1.001)
+    # at least one joint runs at a limit: the move is time-optimal, not needlessly slow
+    assert np.max(np.abs(traj.velocities) / limits.max_velocity) > 0.99
+    # phase synchronisation: every sample lies on the straight joint-space line from q0 to q1
+    s = (traj.positions - q0) @ (q1 - q0) / float((q1 - q0) @ (q1 - q0))
+    np.testing.assert_allclose(traj.positions, q0 + s[:, None] * (q1 - q0), atol=1e-9)
+
+
+def test_vectorised_sampling_equals_ruckig_at_time(limits):
+    rng = np.random.default_rng(9)
+    for _ in range(5):
+        q0, q1 = rng.uniform(1.0, 5.0, 6), rng.uniform(1.0, 5.0, 6)
+        ruck = calculate_segment(q0, q1, limits)
+        traj = sample_segment(ruck, limits)
+        assert traj.duration == pytest.approx(ruck.duration, abs=1e-9)
+        for k in range(0, len(traj.times) - 1, 13):
+            p, v, a = ruck.at_time(traj.times[k])
+            np.testing.assert_allclose(traj.positions[k], p, atol=1e-12)
+            np.testing.assert_allclose(traj.velocities[k], v, atol=1e-12)
+            np.testing.assert_allclose(traj.accelerations[k], a, atol=1e-12)
+
+
+def test_zero_length_and_bad_input(limits):
+    still = plan_segment(HOME_Q, HOME_Q, limits)
+    assert len(still.times) == 1 and still.duration == 0.0
+    with pytest.raises(PlanError, match="non-finite"):
+        plan_segment(HOME_Q, np.full(6, np.nan), limits)
+    with pytest.raises(PlanError, match="6 joint values"):
+        plan_segment(HOME_Q, HOME_Q[:3], limits)
+
+
+def _pile_grasp(i: int, rng: np.random.Generator):
+    r, a = 0.15 * math.sqrt(rng.uniform()), rng.uniform(0, 2 * math.pi)
+    c = [r * math.cos(a), -0.5 + r * math.sin(a), rng.uniform(0.03, 0.08)]
+    yaw = rng.uniform(-math.pi / 2, math.pi / 2)
+    return top_down_grasp(c, yaw) if i % 2 == 0 else tilted_grasp(c, yaw, rng.uniform(0.0, 0.3))
+
+
+def test_pick_plan_segments_are_ordered_continuous_and_valid(kin, limits):
+    rng = np.random.default_rng(42)
+    for i in range(4):
+        grasp = _pile_grasp(i, rng)
+        plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits)
+        assert plan.names == ["to_pregrasp", "approach", "lift", "transfer", "retreat"]
+        assert [s.gripper_after for s in plan.segments] == [None, "close", None, "open", None]
+        q_before = OBSERVE_Q
+        for seg in plan.segments:
+            np.testing.assert_allclose(seg.trajectory.positions[0], q_before, atol=1e-12)
+            assert validate(seg.trajectory, q_before, limits, kin).ok
+            q_before = seg.trajectory.positions[-1]
+        # the approach ends at the grasp pose; the lift goes straight up; the transfer ends at the drop
+        grasp_t = kin.fk(plan["approach"].trajectory.positions[-1])
+        np.testing.assert_allclose(grasp_t[:3, 3], plan.grasp_pose.position, atol=1e-3)
+        np.testing.assert_allclose(grasp_t[:3, 2], approach_direction(plan.grasp_pose), atol=1e-2)
+        lift_t = kin.fk(plan["lift"].trajectory.positions[-1])
+        np.testing.assert_allclose(lift_t[:3, 3], plan.grasp_pose.position + [0, 0, 0.15], atol=1e-3)
+        np.testing.assert_allclose(kin.fk(plan.q_drop)[:3, 3], DROP.position, atol=1e-3)
+
+
+def test_approach_and_lift_follow_straight_lines(kin, limits):
+    grasp = top_down_grasp([0.08, -0.55, 0.04], math.radians(35))
+    plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits)
+    for name, direction in (("approach", [0, 0, -1]), ("lift", [0, 0, 1])):
+        frames = kin.frames_batch(plan[name].trajectory.positions)[:, -1]
+        pts = frames[:, :3, 3]
+        start = pts[0]
+        along = (pts - start) @ np.array(direction, dtype=float)
+        off_line = np.linalg.norm((pts - start) - along[:, None] * np.array(direction, dtype=float), axis=1)
+        assert off_line.max() <= limits.max_line_deviation + 1e-6
+        assert np.all(np.diff(along) >= -1e-9)  # never moves backwards along the line
+        # the hand keeps pointing down along the whole line
+        assert np.degrees(np.arccos(np.clip(-frames[:, 2, 2], -1, 1))).max() < 0.5
+
+
+def test_cartesian_refines_until_straight(kin, limits):
+    q_pre = kin.ik(top_down_grasp([0.0, -0.5, 0.14], 0.0).matrix(), OBSERVE_Q).q
+    goal = top_down_grasp([0.0, -0.5, 0.04], 0.0)
+    strict = dataclasses.replace(limits, max_line_deviation=0.0002)
+    loose, _ = plan_cartesian(kin, q_pre, goal, limits, "approach")
+    tight, _ = plan_cartesian(kin, q_pre, goal, strict, "approach")
+    assert tight.duration > loose.duration  # more chained stops for the stricter line
+
+
+def test_unreachable_grasp_names_segment_and_waypoint(kin, limits):
+    with pytest.raises(PlanError) as err:
+        plan_pick(kin, OBSERVE_Q, top_down_grasp([0.0, -1.3, 0.05], 0.0), DROP, limits)
+    assert err.value.segment == "to_pregrasp" and err.value.waypoint == "pregrasp"
+    assert "unreachable" in str(err.value)
+
+
+def test_grasp_below_the_table_is_rejected_with_reasons(kin, limits):
+    with pytest.raises(PlanError) as err:
+        plan_pick(kin, OBSERVE_Q, top_down_grasp([0.0, -0.5, 0.01], 0.0), DROP, limits)
+    assert err.value.segment == "approach"
+    assert any(r.startswith("fingertip_height") for r in err.value.reasons)
