@@ -81,7 +81,7 @@ def sha256_file(path: Path) -> str:
 class RunSettings:
     """Numbers of the task that are not the policy's (the policy's live in the tree file)."""
 
-    drop_position: tuple[float, float, float] = (0.30, 0.25, 0.18)
+    drop_position: tuple[float, float, float] = (0.30, 0.25, 0.13)
     observe_q: tuple[float, ...] = tuple(OBSERVE_Q)
     tick_hz: float = 20.0
     seed: int = 0

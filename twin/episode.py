@@ -60,7 +60,8 @@ class PickMonitor:
         """Start watching; the picked object is recognised as the one the fingers touch."""
         self._record = PickRecord(target_index)
         self._handled: set[int] = set()
-        self._start = {o.index: self.world.pose(o.body) for o in self.world.objects}
+        # Objects already in the tray are done with; what lands on them there is no disturbance.
+        self._start = {o.index: self.world.pose(o.body) for o in self.world.objects if not self.world.in_tray(o.body)}
 
     def _touches_fingers(self, body: int) -> bool:
         kw = {"physicsClientId": self.world.client}
@@ -137,7 +138,8 @@ class TwinEpisode:
         return [o for o in self.world.objects if self.world.pose(o.body)[0][2] < -0.05]
 
     def cleared(self) -> bool:
-        return not self.pile_objects()
+        """Every object of the pile is in the tray (none left on the table, none dropped elsewhere)."""
+        return self.removed_count() == len(self.world.objects)
 
     def ground_truth_stack(self, segmentation: np.ndarray) -> tuple[StackGraph, list[int]]:
         """Detections from the segmentation of the last frame and contact adjacency; also the object

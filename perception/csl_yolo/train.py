@@ -208,7 +208,7 @@ def train(args: TrainArgs) -> dict:
             dist.barrier()
         if stopped:
             break
-    median_step = float(np.median(step_times)) if step_times else float("nan")
+    median_step = float(np.median(step_times)) if step_times else None  # None: nothing left to train
     summary = {"epochs_done": history[-1]["epoch"] if history else start_epoch, "steps": step,
                "seconds_per_step": median_step, "steps_per_epoch": steps_per_epoch,
                "final": history[-1] if history else {}, "weights": args.out, "checkpoint": str(ckpt)}

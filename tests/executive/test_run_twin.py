@@ -1,0 +1,107 @@
+"""End to end on the twin: the oracle tree clears seeded piles by friction grasps, safely; the log
+replays; the run's own tree re-decides every logged decision identically; bad input exits 2."""
+
+import argparse
+import json
+from pathlib import Path
+
+import pytest
+
+from executive.commands import run as run_cmd
+from executive.errors import UsageError
+from executive.runlog.counterfactual import compare
+from executive.runlog.reader import read_log
+from executive.twin_run import run_twin_episode
+
+TREES = Path(__file__).resolve().parents[2] / "trees"
+ORACLE = TREES / "unstack_oracle.xml"
+
+
+@pytest.fixture(scope="module")
+def oracle_runs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs")
+    return [
+        (run_twin_episode(ORACLE, seed, (3, 3), log_path=out / f"oracle-{seed}.mcap", max_ticks=4000), out / f"oracle-{seed}.mcap")
+        for seed in (0, 1, 2)
+    ]
+
+
+def test_oracle_clears_three_seeded_piles_without_insecure_picks(oracle_runs):
+    for summary, _ in oracle_runs:
+        assert summary.cleared, summary
+        assert summary.removed == summary.objects == 3
+        assert summary.insecure_picks == 0
+        assert summary.sim_s > 10  # the arm really moved the objects, taking simulated time
+
+
+def test_the_log_holds_every_tick_and_the_decisions(oracle_runs):
+    summary, path = oracle_runs[0]
+    log = read_log(path)
+    assert log.complete and log.final_status == "SUCCESS"
+    assert len(log.ticks) == summary.ticks
+    kinds = [d.kind for d in log.decisions]
+    assert kinds.count("target") >= 3 and kinds.count("grasp") >= 3
+    assert log.tree_text.startswith("<?xml")
+
+
+def test_replaying_with_its_own_tree_reproduces_every_decision(oracle_runs):
+    _, path = oracle_runs[1]
+    rows = compare(read_log(path), ORACLE)
+    assert rows and not any(r.differs for r in rows), [(r.logged, r.replayed) for r in rows if r.differs]
+
+
+def test_the_topmost_tree_decides_differently_somewhere_or_agrees_explicitly(oracle_runs):
+    _, path = oracle_runs[2]
+    rows = compare(read_log(path), TREES / "unstack_topmost.xml")
+    assert rows
+    for r in rows:
+        assert r.replayed, "every decision point gets a counterfactual decision"
+        assert r.replayed[0][0] == "target"
+
+
+def _run_args(*argv):
+    p = argparse.ArgumentParser()
+    run_cmd.register(p.add_subparsers())
+    return p.parse_args(["run", *argv])
+
+
+def test_missing_weights_stop_the_learned_tree_with_the_file_name(tmp_path):
+    tree = tmp_path / "learned.xml"
+    text = (TREES / "unstack.xml").read_text().replace('<include path="pick.xml"/>', f'<include path="{TREES / "pick.xml"}"/>')
+    text = text.replace('source="grrn"', 'source="grrn" weights="/nonexistent/grrn.safetensors"')
+    tree.write_text(text)
+    args = _run_args("--twin", "--tree", str(tree), "--no-log", "--max-ticks", "5")
+    with pytest.raises(UsageError, match="/nonexistent/grrn.safetensors"):
+        args.func(args)
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--tree", "/nonexistent.xml"], "--tree"),
+        (["--max-ticks", "0"], "--max-ticks"),
+        (["--objects", "0"], "--objects"),
+    ],
+)
+def test_bad_run_options_are_usage_errors(argv, message):
+    args = _run_args("--twin", *argv)
+    with pytest.raises(UsageError, match=message):
+        args.func(args)
+
+
+def test_a_broken_tree_file_is_rejected_before_anything_starts(tmp_path, capsys):
+    bad = tmp_path / "bad.xml"
+    bad.write_text('<root BTCPP_format="4"><BehaviorTree ID="Main"><Perceive frame="{f}"/><NoSuchNode/></BehaviorTree></root>')
+    args = _run_args("--twin", "--tree", str(bad), "--no-log")
+    with pytest.raises(UsageError, match="nothing was started"):
+        args.func(args)
+    assert "NoSuchNode" in capsys.readouterr().err
+
+
+def test_json_summary_has_the_documented_keys(tmp_path, capsys):
+    args = _run_args("--twin", "--tree", str(ORACLE), "--seed", "5", "--objects", "1", "--json",
+                     "--log", str(tmp_path / "one.mcap"))
+    code = args.func(args)
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert set(summary) == {"cleared", "removed", "objects", "insecure_picks", "failed_grasps", "ticks", "sim_s", "wall_s"}
+    assert code == (0 if summary["cleared"] else 1)
