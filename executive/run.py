@@ -58,6 +58,10 @@ class RunRecorder:
         self.picks = 0
         self.plan_failures = 0
         self.pick_records: list[dict] = []
+        # Wall-clock cost per tick (ms): the tree's tick, and writing the tick to the log; the ticks
+        # that perceived are marked, so benchmarks can separate perception from the rest.
+        self.timings: dict[str, list] = {"tick_ms": [], "log_ms": [], "perceived": []}
+        self._perceived_this_tick = False
         self._pending: dict[str, Any] = {}
         self._last_target: int | None = None
         ctx.events.subscribe(self.on_event)
@@ -67,6 +71,7 @@ class RunRecorder:
 
     def on_event(self, event: str, data: dict) -> None:
         if event == "perceived":
+            self._perceived_this_tick = True
             self._flush_perception()
             self._end_pick()
             self._pending = {"frame": data["frame"]}
@@ -133,9 +138,17 @@ class RunRecorder:
             chosen_grasp=p.get("chosen_grasp"),
         )
 
-    def after_tick(self, tree: RuntimeTree, tick: int, status: Status) -> None:
+    def after_tick(self, tree: RuntimeTree, tick: int, status: Status, tick_s: float = 0.0) -> None:
+        self.timings["tick_ms"].append(tick_s * 1e3)
+        self.timings["perceived"].append(self._perceived_this_tick)
+        self._perceived_this_tick = False
         if self.monitor is not None:
             self.monitor.observe()
+        start = time.perf_counter()
+        self._log_tick(tree, tick, status)
+        self.timings["log_ms"].append((time.perf_counter() - start) * 1e3)
+
+    def _log_tick(self, tree: RuntimeTree, tick: int, status: Status) -> None:
         if self.logger is None:
             return
         stamp = self.now_ns()
@@ -175,8 +188,9 @@ def tick_loop(
     wall_start = time.perf_counter()
     sim_start = ctx.backend.clock.now()
     while ticks < max_ticks:
+        t0 = time.perf_counter()
         status = tree.tick()
-        recorder.after_tick(tree, ticks, status)
+        recorder.after_tick(tree, ticks, status, time.perf_counter() - t0)
         ticks += 1
         if status in OUTCOMES:
             break

@@ -28,7 +28,8 @@ def run_twin_episode(
     tick_hz: float = 20.0,
     realtime: bool = False,
     split: str = "iw-test",
-) -> RunSummary:
+    return_timings: bool = False,
+) -> RunSummary | tuple[RunSummary, dict]:
     wall_start = time.perf_counter()
     episode = TwinEpisode(seed, objects=objects, gui=gui, split=split)
     settings = RunSettings(tick_hz=tick_hz, seed=seed)
@@ -97,6 +98,6 @@ def run_twin_episode(
         if logger:
             logger.log(int(ctx.backend.clock.now() * 1e9), "info", f"summary: {summary.public()}")
             logger.close(final)
-        return summary
+        return (summary, recorder.timings) if return_timings else summary
     finally:
         episode.close()

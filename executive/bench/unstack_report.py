@@ -1,0 +1,62 @@
+"""What `executive bench unstack --out DIR` writes: per-episode records, a markdown table, plots."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def markdown_table(result: dict) -> str:
+    rows = [
+        "| tree | episodes | cleared | objects removed | insecure picks | failed grasps | retries | ticks "
+        "| sim s / object | wall s / object |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for tree, a in result["trees"].items():
+        rows.append(
+            f"| `{Path(tree).name}` | {a['episodes']} | {a['cleared_rate']:.0%} | {a['removed']}/{a['objects']} | "
+            f"{a['insecure_picks']}/{a['picks']} ({a['insecure_pick_rate']:.1%}) | "
+            f"{a['failed_grasps']}/{a['picks']} ({a['failed_grasp_rate']:.1%}) | {a['retries']} | {a['ticks']} | "
+            f"{(a['sim_s_per_object'] or 0):.1f} | {(a['wall_s_per_object'] or 0):.1f} |"
+        )
+    return "\n".join(rows) + "\n"
+
+
+def write_report(out: Path, records: list[dict], result: dict) -> None:
+    with open(out / "episodes.jsonl", "w") as f:
+        for r in records:
+            f.write(json.dumps(r) + "\n")
+    (out / "results.json").write_text(json.dumps(result, indent=1))
+    (out / "results.md").write_text(markdown_table(result))
+    _plots(out, records)
+
+
+def _plots(out: Path, records: list[dict]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    trees = sorted({r["tree"] for r in records})
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for tree in trees:
+        mine = [r for r in records if r["tree"] == tree]
+        counts = sorted({r["objects"] for r in mine})
+        cleared = [
+            sum(r["cleared"] for r in mine if r["objects"] == n) / sum(r["objects"] == n for r in mine) for n in counts
+        ]
+        insecure = [
+            sum(r["insecure_picks"] for r in mine if r["objects"] == n)
+            / max(1, sum(r["picks"] for r in mine if r["objects"] == n))
+            for n in counts
+        ]
+        axes[0].plot(counts, cleared, marker="o", label=Path(tree).name)
+        axes[1].plot(counts, insecure, marker="o", label=Path(tree).name)
+    axes[0].set(xlabel="objects in the pile", ylabel="piles cleared", ylim=(-0.05, 1.05), title="Cleared rate")
+    axes[1].set(xlabel="objects in the pile", ylabel="insecure picks / picks", title="Insecure picks")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "unstack.png", dpi=110)
+    plt.close(fig)
