@@ -53,14 +53,9 @@ class VerifyRemoved(Node):
 
     def update(self) -> Status:
         before, target, after, thr = (self.get_input(n) for n in ("before", "target", "after", "iou"))
-        boxes = [d.box_xyxy for d in after.detections]
-        tbox = before.detections[target].box_xyxy
-        target_still_there = any(box_iou(tbox, b) > thr for b in boxes)
-        moved = [
-            k
-            for k, d in enumerate(before.detections)
-            if k != target and not any(box_iou(d.box_xyxy, b) > thr for b in boxes)
-        ]
+        matched = match_boxes([d.box_xyxy for d in before.detections], [d.box_xyxy for d in after.detections], thr)
+        target_still_there = target in matched
+        moved = [k for k in range(len(before.detections)) if k != target and k not in matched]
         ok = not target_still_there and not moved
         self.feedback_message = (
             "target gone, the rest in place"
@@ -69,6 +64,18 @@ class VerifyRemoved(Node):
         )
         self.context.events.emit("verify", check="removed", ok=ok, target_still_there=target_still_there, moved=moved)
         return Status.SUCCESS if ok else Status.FAILURE
+
+
+def match_boxes(before: list[tuple], after: list[tuple], threshold: float) -> dict[int, int]:
+    """One-to-one matching of boxes by IoU (Hungarian); pairs below the threshold are dropped.
+    One-to-one matters: a small object on a large one overlaps it, and must not count as found twice."""
+    from scipy.optimize import linear_sum_assignment
+
+    if not before or not after:
+        return {}
+    iou = np.array([[box_iou(b, a) for a in after] for b in before])
+    rows, cols = linear_sum_assignment(-iou)
+    return {int(r): int(c) for r, c in zip(rows, cols, strict=True) if iou[r, c] > threshold}
 
 
 class IsPileCleared(Node):

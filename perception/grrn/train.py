@@ -95,6 +95,9 @@ def resolve_config(opts: TrainOptions) -> GrrnConfig:
     if opts.epochs is not None:
         changes["epochs"] = opts.epochs
         changes["phase1_epochs"] = min(changes.get("phase1_epochs", cfg.phase1_epochs), opts.epochs)
+        if cfg.lr_drop_epoch and "lr_drop_epoch" not in changes:
+            # The drop keeps its distance from the end: the last epoch(s) stay the low-rate ones.
+            changes["lr_drop_epoch"] = max(0, opts.epochs - (cfg.epochs - cfg.lr_drop_epoch))
     if opts.batch_size is not None:
         changes["batch_size"] = opts.batch_size
     cfg = replace(cfg, **changes)

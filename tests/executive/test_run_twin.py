@@ -21,7 +21,10 @@ ORACLE = TREES / "unstack_oracle.xml"
 def oracle_runs(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs")
     return [
-        (run_twin_episode(ORACLE, seed, (3, 3), log_path=out / f"oracle-{seed}.mcap", max_ticks=4000), out / f"oracle-{seed}.mcap")
+        (
+            run_twin_episode(ORACLE, seed, (3, 3), log_path=out / f"oracle-{seed}.mcap", max_ticks=4000),
+            out / f"oracle-{seed}.mcap",
+        )
         for seed in (0, 1, 2)
     ]
 
@@ -67,7 +70,11 @@ def _run_args(*argv):
 
 def test_missing_weights_stop_the_learned_tree_with_the_file_name(tmp_path):
     tree = tmp_path / "learned.xml"
-    text = (TREES / "unstack.xml").read_text().replace('<include path="pick.xml"/>', f'<include path="{TREES / "pick.xml"}"/>')
+    text = (
+        (TREES / "unstack.xml")
+        .read_text()
+        .replace('<include path="pick.xml"/>', f'<include path="{TREES / "pick.xml"}"/>')
+    )
     text = text.replace('source="grrn"', 'source="grrn" weights="/nonexistent/grrn.safetensors"')
     tree.write_text(text)
     args = _run_args("--twin", "--tree", str(tree), "--no-log", "--max-ticks", "5")
@@ -91,7 +98,9 @@ def test_bad_run_options_are_usage_errors(argv, message):
 
 def test_a_broken_tree_file_is_rejected_before_anything_starts(tmp_path, capsys):
     bad = tmp_path / "bad.xml"
-    bad.write_text('<root BTCPP_format="4"><BehaviorTree ID="Main"><Perceive frame="{f}"/><NoSuchNode/></BehaviorTree></root>')
+    bad.write_text(
+        '<root BTCPP_format="4"><BehaviorTree ID="Main"><Perceive frame="{f}"/><NoSuchNode/></BehaviorTree></root>'
+    )
     args = _run_args("--twin", "--tree", str(bad), "--no-log")
     with pytest.raises(UsageError, match="nothing was started"):
         args.func(args)
@@ -99,9 +108,19 @@ def test_a_broken_tree_file_is_rejected_before_anything_starts(tmp_path, capsys)
 
 
 def test_json_summary_has_the_documented_keys(tmp_path, capsys):
-    args = _run_args("--twin", "--tree", str(ORACLE), "--seed", "5", "--objects", "1", "--json",
-                     "--log", str(tmp_path / "one.mcap"))
+    args = _run_args(
+        "--twin", "--tree", str(ORACLE), "--seed", "5", "--objects", "1", "--json", "--log", str(tmp_path / "one.mcap")
+    )
     code = args.func(args)
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert set(summary) == {"cleared", "removed", "objects", "insecure_picks", "failed_grasps", "ticks", "sim_s", "wall_s"}
+    assert set(summary) == {
+        "cleared",
+        "removed",
+        "objects",
+        "insecure_picks",
+        "failed_grasps",
+        "ticks",
+        "sim_s",
+        "wall_s",
+    }
     assert code == (0 if summary["cleared"] else 1)

@@ -114,3 +114,16 @@ def test_overrides_parse_by_field_type():
         parse_override("hidden=big")
     with pytest.raises(ValueError, match="expected KEY=VALUE"):
         parse_override("hidden")
+
+
+def test_epochs_option_keeps_phase_one_and_the_final_low_rate_epoch():
+    from perception.grrn.train import base_lr, phase_of, resolve_config
+
+    cfg = resolve_config(TrainOptions(data=None, out=None, epochs=20))
+    assert (cfg.epochs, cfg.phase1_epochs, cfg.lr_drop_epoch) == (20, 3, 19)
+    assert [phase_of(cfg, e) for e in (0, 2, 3, 19)] == [1, 1, 2, 2]
+    assert base_lr(cfg, 18) == cfg.lr_phase2 and base_lr(cfg, 19) == pytest.approx(cfg.lr_phase2 * 0.1)
+    short = resolve_config(TrainOptions(data=None, out=None, epochs=2))
+    assert (short.phase1_epochs, short.lr_drop_epoch) == (2, 1)
+    pinned = resolve_config(TrainOptions(data=None, out=None, epochs=20, overrides={"lr_drop_epoch": 15}))
+    assert pinned.lr_drop_epoch == 15

@@ -1,0 +1,234 @@
+"""Node unit tests against a small fake world (no simulator)."""
+
+import numpy as np
+import pytest
+from py_trees.common import Status
+
+from executive.bt.blackboard import Blackboard
+from executive.bt.loader import instantiate_node
+from executive.nodes import (
+    ComputeGraspPose,
+    ExecuteTrajectory,
+    IsPileCleared,
+    PlanPick,
+    SelectGrasp,
+    SelectRandom,
+    SelectTarget,
+    SelectTopmost,
+    VerifyHeld,
+    VerifyRemoved,
+)
+from perception.types import Detection, GraspRect, StackGraph
+from tests.executive.nodes.fake_world import context, frame_with_boxes, pixel_box
+
+BOXES = [(0.0, -0.50, 0.03, 0.02, 0.04), (0.0, -0.50, 0.015, 0.015, 0.07), (0.10, -0.45, 0.02, 0.02, 0.03)]
+
+
+def _graph(adjacency) -> StackGraph:
+    dets = [Detection(pixel_box(*b), "box", 0.9, k) for k, b in enumerate(BOXES)]
+    return StackGraph(dets, np.asarray(adjacency, float))
+
+
+def _node(cls, attrs, ctx, **entries):
+    bb = Blackboard()
+    for k, v in entries.items():
+        bb.root.set(k, v)
+    return instantiate_node(cls, attrs, context=ctx, clock=ctx.backend.clock, blackboard=bb), bb
+
+
+def test_select_target_takes_an_uncovered_object_and_records_its_reasons():
+    ctx = context()
+    decisions = []
+    ctx.events.subscribe(lambda e, d: decisions.append(d) if e == "decision" else None)
+    # object 1 rests on object 0; object 2 stands alone
+    graph = _graph([[0, 0, 0], [0.9, 0, 0], [0, 0, 0]])
+    frame = frame_with_boxes(BOXES)
+    node, bb = _node(
+        SelectTarget, {"graph": "{graph}", "frame": "{frame}", "target": "{target}"}, ctx, graph=graph, frame=frame
+    )
+    assert _tick(node) == Status.SUCCESS
+    assert bb.root.get("target") == 1  # top of the longest chain first (paper's power rule)
+    assert "covered by [1]" in decisions[0]["reasons"]["0"]
+    # The next attempt on the same frame skips what was tried.
+    assert _tick(node) == Status.SUCCESS and bb.root.get("target") == 2
+    assert _tick(node) == Status.FAILURE  # only covered objects remain
+
+
+def test_select_target_cover_threshold_is_a_port():
+    ctx = context()
+    graph = _graph([[0, 0, 0], [0.4, 0, 0], [0, 0, 0]])
+    frame = frame_with_boxes(BOXES)
+    strict, bb = _node(
+        SelectTarget,
+        {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "cover_threshold": "0.3", "rule": "uncovered"},
+        ctx,
+        graph=graph,
+        frame=frame,
+    )
+    _tick(strict)
+    tried = bb.root.get("tried_targets")["items"]
+    assert tried == [1]  # object 0 counts as covered at P = 0.4 > 0.3
+
+
+def test_select_topmost_picks_the_highest_top():
+    ctx = context()
+    boxes = [BOXES[0], (0.10, -0.45, 0.02, 0.02, 0.09), BOXES[2]]
+    dets = [Detection(pixel_box(*b), "box", 0.9, k) for k, b in enumerate(boxes)]
+    node, bb = _node(
+        SelectTopmost,
+        {"graph": "{graph}", "frame": "{frame}", "target": "{target}"},
+        ctx,
+        graph=StackGraph(dets, np.zeros((3, 3))),
+        frame=frame_with_boxes(boxes[:2]),
+    )
+    assert _tick(node) == Status.SUCCESS and bb.root.get("target") == 1
+
+
+def test_select_random_is_seeded():
+    ctx = context()
+    picks = []
+    for _ in range(2):
+        node, bb = _node(
+            SelectRandom,
+            {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "seed": "3"},
+            ctx,
+            graph=_graph(np.zeros((3, 3))),
+            frame=frame_with_boxes(BOXES),
+        )
+        _tick(node)
+        picks.append(bb.root.get("target"))
+    assert picks[0] == picks[1]
+
+
+def test_select_grasp_takes_the_associated_rectangle_nearest_the_box_centre():
+    ctx = context()
+    graph = _graph(np.zeros((3, 3)))
+    x1, y1, x2, y2 = graph.detections[2].box_xyxy
+    cx, cy = (x1 + x2) / 2, (y1 + y2) / 2
+    grasps = [
+        GraspRect(cx + 8, cy, 10, 30, 0),
+        GraspRect(cx + 1, cy, 10, 30, 90 - 1e-9 - 90),
+        GraspRect(10, 10, 10, 30, 0),
+    ]
+    node, bb = _node(
+        SelectGrasp,
+        {"graph": "{graph}", "target": "{t}", "grasps": "{g}", "frame": "{frame}", "grasp": "{grasp}"},
+        ctx,
+        graph=graph,
+        t=2,
+        g=grasps,
+        frame=frame_with_boxes(BOXES),
+    )
+    assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[1]
+    assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[0]
+    assert _tick(node) == Status.FAILURE  # the third lies outside the box
+
+
+def test_compute_grasp_pose_from_rectangle_and_depth():
+    ctx = context()
+    frame = frame_with_boxes([BOXES[2]])
+    x1, y1, x2, y2 = pixel_box(*BOXES[2])
+    px_per_m = 600.0 / (0.8 - 0.03)
+    rect = GraspRect((x1 + x2) / 2, (y1 + y2) / 2, 12, (0.04 + 0.02) * px_per_m, 0.0)
+    node, bb = _node(
+        ComputeGraspPose, {"grasp": "{grasp}", "frame": "{frame}", "grasp_pose": "{pose}"}, ctx, grasp=rect, frame=frame
+    )
+    assert _tick(node) == Status.SUCCESS
+    pose = bb.root.get("pose")
+    np.testing.assert_allclose(pose.position[:2], [0.10, -0.45], atol=0.003)
+    assert 0.016 - 1e-3 <= pose.position[2] <= 0.03 - 0.006  # below the top, fingertips above the table
+    assert abs(bb.root.get("opening") - 0.06) < 0.003
+    # a rectangle too narrow for the object: the fingers would land on it
+    rect_narrow = GraspRect(rect.cx, rect.cy, 12, 0.03 * px_per_m, 0.0)
+    node2, _ = _node(
+        ComputeGraspPose,
+        {"grasp": "{grasp}", "frame": "{frame}", "grasp_pose": "{pose}"},
+        ctx,
+        grasp=rect_narrow,
+        frame=frame,
+    )
+    assert _tick(node2) == Status.FAILURE and "fingers would land" in node2.feedback_message
+
+
+def test_plan_then_execute_runs_until_the_arm_arrives_and_rejects_a_stale_plan():
+    from robot.grasp_pose import top_down_grasp
+
+    ctx = context()
+    plan_node, bb = _node(
+        PlanPick, {"grasp_pose": "{pose}", "plan": "{plan}"}, ctx, pose=top_down_grasp((0.05, -0.5, 0.03), 0.3)
+    )
+    assert _tick(plan_node) == Status.SUCCESS, plan_node.feedback_message
+    plan = bb.root.get("plan")
+    assert plan.names == ["to_pregrasp", "approach", "lift", "transfer", "retreat", "to_observe"]
+    ex = instantiate_node(
+        ExecuteTrajectory,
+        {"plan": "{plan}", "segment": "to_pregrasp"},
+        context=ctx,
+        clock=ctx.backend.clock,
+        blackboard=bb,
+    )
+    assert _tick(ex) == Status.RUNNING
+    ticks = 0
+    while ex.status == Status.RUNNING and ticks < 2000:
+        ctx.backend.clock.advance(0.05)
+        _tick(ex)
+        ticks += 1
+    assert ex.status == Status.SUCCESS and ticks > 10
+    # "lift" starts where "approach" ends, not here: validation rejects it and nothing moves.
+    executed = len(ctx.backend.arm.executed)
+    lift = instantiate_node(
+        ExecuteTrajectory, {"plan": "{plan}", "segment": "lift"}, context=ctx, clock=ctx.backend.clock, blackboard=bb
+    )
+    assert _tick(lift) == Status.FAILURE and "start_continuity" in lift.feedback_message
+    assert len(ctx.backend.arm.executed) == executed
+
+
+def test_halting_a_running_execution_stops_the_arm():
+    from robot.grasp_pose import top_down_grasp
+
+    ctx = context()
+    plan_node, bb = _node(
+        PlanPick, {"grasp_pose": "{pose}", "plan": "{plan}"}, ctx, pose=top_down_grasp((0.05, -0.5, 0.03), 0.3)
+    )
+    _tick(plan_node)
+    ex = instantiate_node(
+        ExecuteTrajectory,
+        {"plan": "{plan}", "segment": "to_pregrasp"},
+        context=ctx,
+        clock=ctx.backend.clock,
+        blackboard=bb,
+    )
+    assert _tick(ex) == Status.RUNNING
+    ex.stop(Status.INVALID)
+    assert ctx.backend.arm.stopped == 1
+
+
+@pytest.mark.parametrize("width, expected", [(0.04, Status.SUCCESS), (0.0, Status.FAILURE)])
+def test_verify_held(width, expected):
+    ctx = context(width_held=width)
+    ctx.backend.gripper.close(20.0)
+    node, _ = _node(VerifyHeld, {}, ctx)
+    assert _tick(node) == expected
+
+
+def test_verify_removed_and_pile_cleared():
+    ctx = context()
+    before = _graph(np.zeros((3, 3)))
+    gone = StackGraph([before.detections[0], before.detections[1]], np.zeros((2, 2)))
+    moved = StackGraph([before.detections[0], Detection((0, 0, 5, 5), "box")], np.zeros((2, 2)))
+    attrs = {"before": "{b}", "target": "{t}", "after": "{a}"}
+    ok, _ = _node(VerifyRemoved, attrs, ctx, b=before, t=2, a=gone)
+    assert _tick(ok) == Status.SUCCESS
+    still, _ = _node(VerifyRemoved, attrs, ctx, b=before, t=2, a=before)
+    assert _tick(still) == Status.FAILURE and "target still there" in still.feedback_message
+    shifted, _ = _node(VerifyRemoved, attrs, ctx, b=before, t=2, a=moved)
+    assert _tick(shifted) == Status.FAILURE and "moved" in shifted.feedback_message
+    empty, _ = _node(IsPileCleared, {"graph": "{g}"}, ctx, g=StackGraph([], np.zeros((0, 0))))
+    assert _tick(empty) == Status.SUCCESS
+    full, _ = _node(IsPileCleared, {"graph": "{g}"}, ctx, g=before)
+    assert _tick(full) == Status.FAILURE
+
+
+def _tick(node) -> Status:
+    node.tick_once()
+    return node.status
