@@ -24,7 +24,12 @@ def register(subparsers) -> None:
     where.add_argument("--hardware", action="store_true", help="run on the Kinova Gen2 + RealSense (needs --config)")
     p.add_argument("--tree", default=str(DEFAULT_TREE), help="tree file (BehaviorTree.CPP v4 XML)")
     p.add_argument("--seed", type=int, default=0, help="pile seed (twin)")
-    p.add_argument("--objects", type=int, default=None, help="number of objects in the pile (twin; default 3-5)")
+    p.add_argument(
+        "--objects",
+        type=int,
+        default=None,
+        help="objects dropped into the pile (twin; default 3-5; any pushed out of the pile area while it forms are removed)",
+    )
     p.add_argument("--gui", action="store_true", help="show the PyBullet GUI")
     p.add_argument("--log", default=None, help="MCAP log file (default runs/<timestamp>.mcap)")
     p.add_argument("--no-log", action="store_true", help="do not write a log")
