@@ -147,7 +147,7 @@ class TwinEpisode:
         objs = self.pile_objects()
         _, boxes, counts = masks_and_boxes(segmentation, [o.body for o in objs])
         keep = [k for k, c in enumerate(counts) if c >= MIN_VISIBLE_PIXELS]
-        self.world.step(1)  # fresh contacts
+        # Contacts are those of the last physics step (the clock's); stepping here would move time.
         adj = support_adjacency(self.world.client, [objs[k].body for k in keep])
         dets = [Detection(tuple(boxes[k]), objs[k].spec.category, 1.0, object_id=n) for n, k in enumerate(keep)]
         return StackGraph(dets, adj.astype(float)), [objs[k].index for k in keep]

@@ -117,14 +117,14 @@ def decision_points(log: RunLog) -> list[DecisionPoint]:
 
 
 def _joints_at(joints: list[tuple[int, Any]], stamp_ns: int) -> np.ndarray:
-    best = None
+    """The arm's state logged at (or last before) the stamp; the first one after if none came before."""
+    if not joints:
+        raise ValueError("the log has no joint states: cannot re-plan its decisions")
+    best = joints[0][1]
     for t, msg in joints:
-        if t <= stamp_ns:
-            best = msg
-        else:
+        if t > stamp_ns:
             break
-    if best is None:
-        return np.zeros(6)
+        best = msg
     return np.array([j.position for j in best.joints], dtype=float)
 
 
