@@ -53,18 +53,25 @@ class DatasetIndex:
             raise ValueError(f"{path}: cannot read the dataset index ({e.strerror})") from e
         except ValueError as e:
             raise ValueError(f"{path}: not JSON ({e})") from e
+        if not isinstance(d, dict):
+            raise ValueError(f"{path}: expected a JSON object, got {type(d).__name__}")
         if d.get("format") != FORMAT:
             raise ValueError(f"{path}: field 'format' is {d.get('format')!r}, expected {FORMAT!r}")
-        return DatasetIndex(
-            split=d["split"],
-            seed=d["seed"],
-            objects=tuple(d["objects"]),
-            categories=list(d["categories"]),
-            scene_ids=list(d["scenes"]),
-            width=d.get("width", 640),
-            height=d.get("height", 480),
-            extra=d.get("extra", {}),
-        )
+        try:
+            return DatasetIndex(
+                split=str(d["split"]),
+                seed=int(d["seed"]),
+                objects=tuple(int(x) for x in d["objects"]),
+                categories=[str(c) for c in d["categories"]],
+                scene_ids=[str(s) for s in d["scenes"]],
+                width=int(d.get("width", 640)),
+                height=int(d.get("height", 480)),
+                extra=dict(d.get("extra", {})),
+            )
+        except KeyError as e:
+            raise ValueError(f"{path}: missing field {e.args[0]!r}") from None
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"{path}: malformed field ({e})") from None
 
 
 @dataclass(frozen=True)

@@ -89,3 +89,11 @@ def test_cli_prints_a_json_summary(tmp_path, capsys):
     args = _args("--out", str(tmp_path), "--scenes", "2", "--seed", "7", "--quiet")
     assert args.func(args) == 0
     assert json.loads(capsys.readouterr().out)["scenes"] == 2
+
+
+@pytest.mark.parametrize("text, message", [("[]", "JSON object"), ('{"format": "twin-piles/1"}', "missing field"),
+                                           ('{"format": "other"}', "format"), ("{", "not JSON")])
+def test_a_bad_index_names_the_file_and_the_problem(tmp_path, text, message):
+    (tmp_path / "index.json").write_text(text)
+    with pytest.raises(ValueError, match=message):
+        DatasetIndex.load(tmp_path)

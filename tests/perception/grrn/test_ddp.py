@@ -1,4 +1,8 @@
-"""DistributedDataParallel under torchrun: 2 CPU processes over gloo train a few steps in lockstep."""
+"""DistributedDataParallel under torchrun: 2 CPU processes over gloo train a few steps in lockstep.
+
+About 11 s on the shared 2-core machine (21 s at its busiest): kept in the default run, because
+it is the only test of the DDP path.
+"""
 
 from __future__ import annotations
 
@@ -9,14 +13,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 from tests.perception.grrn.test_train import TINY
 
 REPO = Path(__file__).resolve().parents[3]
 
 
-@pytest.mark.slow
 def test_two_process_ddp_keeps_the_ranks_identical(tmp_path, piles):
     out = tmp_path / "ddp.safetensors"
     cmd = [
