@@ -91,8 +91,15 @@ def test_cli_prints_a_json_summary(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["scenes"] == 2
 
 
-@pytest.mark.parametrize("text, message", [("[]", "JSON object"), ('{"format": "twin-piles/1"}', "missing field"),
-                                           ('{"format": "other"}', "format"), ("{", "not JSON")])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[]", "JSON object"),
+        ('{"format": "twin-piles/1"}', "missing field"),
+        ('{"format": "other"}', "format"),
+        ("{", "not JSON"),
+    ],
+)
 def test_a_bad_index_names_the_file_and_the_problem(tmp_path, text, message):
     (tmp_path / "index.json").write_text(text)
     with pytest.raises(ValueError, match=message):

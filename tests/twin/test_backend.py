@@ -1,0 +1,81 @@
+"""The twin backend: position-controlled tracking, a force-limited friction grasp, RealSense-like frames."""
+
+import numpy as np
+import pytest
+
+from robot.grasp_pose import top_down_grasp
+from robot.kinematics import OBSERVE_Q, Kinematics
+from robot.limits import load_limits
+from robot.planning import plan_pick, plan_segment
+from robot.types import RGBDFrame
+from twin.backend import TwinBackend
+from twin.camera import CameraModel, Lighting
+from twin.objects import ObjectSpec, Shape
+from twin.world import PILE_CENTER, World
+
+
+@pytest.fixture
+def twin():
+    world = World(with_arm=True)
+    backend = TwinBackend(world, CameraModel(), Lighting())
+    backend.arm.reset(OBSERVE_Q)
+    backend.clock.advance(0.2)
+    yield world, backend
+    world.close()
+
+
+def _follow(backend, traj) -> float:
+    """Execute and return the largest tracking error (rad) over the trajectory."""
+    backend.arm.execute(traj)
+    t0, worst = backend.clock.now(), 0.0
+    while backend.arm.is_moving():
+        backend.clock.advance(1 / 240)
+        k = min(int(round((backend.clock.now() - t0) * 240)), len(traj.positions) - 1)
+        worst = max(worst, float(np.abs(backend.arm.joint_state().position - traj.positions[k]).max()))
+    return worst
+
+
+def test_the_arm_tracks_a_trajectory_within_two_degrees(twin):
+    _, backend = twin
+    goal = np.array([4.8047, 2.9248, 1.002, 4.2032, 1.4458, 1.3233])
+    traj = plan_segment(OBSERVE_Q, goal, load_limits())
+    t_start = backend.clock.now()
+    assert np.degrees(_follow(backend, traj)) <= 2.0
+    assert backend.clock.now() - t_start == pytest.approx(traj.duration, abs=0.05)  # simulated time
+    np.testing.assert_allclose(backend.arm.joint_state().position, goal, atol=np.radians(0.5))
+
+
+def test_a_friction_grasp_lifts_a_box_and_the_hand_reports_it(twin):
+    world, backend = twin
+    kin, limits = Kinematics.from_urdf(), load_limits()
+    spec = ObjectSpec("box", 0, Shape("box", (0.02, 0.04, 0.025), mass=0.1))
+    box = world.add_object(spec, np.array([PILE_CENTER[0], PILE_CENTER[1], 0.025]), np.array([0, 0, 0, 1.0]))
+    world.settle(0.5)
+    grasp = top_down_grasp((PILE_CENTER[0], PILE_CENTER[1], 0.03), 0.0)  # close along x: 40 mm section
+    plan = plan_pick(kin, backend.arm.joint_state().position, grasp, top_down_grasp((0.3, 0.25, 0.13), 0.0), limits)
+    for name in ("to_pregrasp", "approach"):
+        _follow(backend, plan[name].trajectory)
+    backend.gripper.close(20.0)
+    backend.clock.advance(1.2)
+    fingers = backend.gripper.finger_positions()
+    assert backend.gripper.is_holding()
+    assert 0.085 - fingers.sum() == pytest.approx(0.04, abs=0.004)  # the fingers stopped on the 40 mm box
+    _follow(backend, plan["lift"].trajectory)
+    z = world.pose(box.body)[0][2]
+    assert z > 0.12, "the box came up with the hand, held by friction alone"
+    backend.gripper.open()
+    backend.clock.advance(1.0)
+    assert not backend.gripper.is_holding()
+
+
+def test_the_camera_gives_a_realsense_like_frame(twin):
+    _, backend = twin
+    frame = backend.camera.capture()
+    assert isinstance(frame, RGBDFrame)
+    assert frame.color.shape == (480, 640, 3) and frame.color.dtype == np.uint8
+    assert frame.depth_m.shape == (480, 640) and frame.depth_m.dtype == np.float32
+    # the table plane z = 0 deprojects from the centre pixel
+    k = frame.intrinsics
+    p = frame.T_base_camera[:3, :3] @ k.deproject(k.cx, k.cy, float(frame.depth_m[int(k.cy), int(k.cx)]))
+    p += frame.T_base_camera[:3, 3]
+    assert abs(p[2]) < 0.003
