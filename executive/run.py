@@ -62,6 +62,7 @@ class RunRecorder:
         # that perceived are marked, so benchmarks can separate perception from the rest.
         self.timings: dict[str, list] = {"tick_ms": [], "log_ms": [], "perceived": []}
         self._perceived_this_tick = False
+        self.current_tick = 0  # the tick being run (events during a tick belong to it)
         self._pending: dict[str, Any] = {}
         self._last_target: int | None = None
         ctx.events.subscribe(self.on_event)
@@ -74,7 +75,7 @@ class RunRecorder:
             self._perceived_this_tick = True
             self._flush_perception()
             self._end_pick()
-            self._pending = {"frame": data["frame"]}
+            self._pending = {"frame": data["frame"], "tick": self.current_tick}
         elif event == "stack":
             self._pending["graph"] = data["graph"]
         elif event == "grasps":
@@ -136,6 +137,7 @@ class RunRecorder:
             None,
             p.get("target"),
             chosen_grasp=p.get("chosen_grasp"),
+            tick=p.get("tick"),
         )
 
     def after_tick(self, tree: RuntimeTree, tick: int, status: Status, tick_s: float = 0.0) -> None:
@@ -147,6 +149,7 @@ class RunRecorder:
         start = time.perf_counter()
         self._log_tick(tree, tick, status)
         self.timings["log_ms"].append((time.perf_counter() - start) * 1e3)
+        self.current_tick = tick + 1
 
     def _log_tick(self, tree: RuntimeTree, tick: int, status: Status) -> None:
         if self.logger is None:
