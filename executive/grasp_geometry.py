@@ -20,6 +20,7 @@ from robot.types import Pose, RGBDFrame
 
 GRASP_DEPTH_M = 0.02  # pads' reference point this far under the top surface when the floor allows
 MIN_PAD_OVERLAP_M = 0.006
+DEPTH_NOISE_ALLOWANCE_M = 0.002
 
 
 @dataclass(frozen=True)
@@ -107,7 +108,8 @@ def grasp_pose_from_rect(
         across = np.abs(rel @ side[:2]) <= gripper.pad_width_m / 2 + 0.002
         under = cloud[along & across]
         if under.size:
-            floor = max(floor, float(under[:, 2].max()))
+            # A high percentile, less the depth noise, so one noisy pixel of the table is no obstacle.
+            floor = max(floor, float(np.percentile(under[:, 2], 90)) - DEPTH_NOISE_ALLOWANCE_M)
     floor = max(floor, 0.0)  # the table
     grasp_z = max(top[2] - GRASP_DEPTH_M, floor + gripper.pad_below_ee_m + gripper.min_floor_gap_m)
     yaw = float(np.arctan2(axis[1], axis[0]))

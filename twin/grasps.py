@@ -113,11 +113,7 @@ def grasps_for_object(
     lo, hi = pb.getAABB(body, physicsClientId=client)
     aabb_center = (np.asarray(lo) + np.asarray(hi)) / 2
     for center, u, offset_range in candidate_axes(shape, position, quat, aabb_center):
-        width = _section(half, rot, u) if not (shape.is_round and abs(rot[2, 2]) > 0.8) else 2 * shape.radius
-        if shape.kind == "sphere":
-            width = 2 * shape.radius
-        if width > MAX_GRASP_WIDTH_M:
-            continue
+        bound = _section(half, rot, u)  # the bounding box's width along u: an upper bound of the section
         v = np.array([-u[1], u[0], 0.0])
         offsets = [0.0] if offset_range < 0.004 else [-offset_range, 0.0, offset_range]
         for off in offsets:
@@ -125,6 +121,11 @@ def grasps_for_object(
             hit_body, top_z = _ray_hits(client, np.array([[c[0], c[1], RAY_TOP_Z]]), np.array([[c[0], c[1], -0.1]]))[0]
             if hit_body != body:
                 continue  # something lies on the object here, or the section misses it
+            # The section the pads can touch, measured with horizontal rays (a mug's handle, a duck's
+            # tail or a tilt make the bounding box much wider than what the fingers close on).
+            width = measured_section(client, body, c, u, v, top_z, bound, g)
+            if width is None or width > MAX_GRASP_WIDTH_M:
+                continue
             finger_offset = width / 2 + g.clearance_m + g.pad_thickness_m / 2
             floor = -np.inf
             blocked = False
@@ -152,6 +153,36 @@ def grasps_for_object(
         pick = rng.choice(len(kept), MAX_GRASPS_PER_OBJECT, replace=False)
         kept = [kept[i] for i in sorted(pick)]
     return kept
+
+
+def measured_section(
+    client: int,
+    body: int,
+    c: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    top_z: float,
+    bound: float,
+    g: GripperGeometry = KG2,
+) -> float | None:
+    """Width of the object along u through c, in the band the pads reach below its top; None if missed."""
+    z_lo = max(0.002, top_z - GRASP_DEPTH_M - g.pad_below_ee_m)
+    reach = bound / 2 + 0.05
+    starts, ends = [], []
+    for z in np.linspace(z_lo, top_z - 0.002, 4):
+        for b in (-0.4, 0.0, 0.4):
+            mid = np.array([c[0], c[1], z]) + v * b * g.pad_width_m
+            for side in (-1.0, 1.0):
+                starts.append(mid + side * u * reach)
+                ends.append(mid)
+    res = pb.rayTestBatch(starts, ends, physicsClientId=client)
+    width = None
+    for k in range(0, len(res), 2):
+        a, b = res[k], res[k + 1]
+        if a[0] == body and b[0] == body:
+            span = float(abs((np.asarray(b[3]) - np.asarray(a[3])) @ u))
+            width = span if width is None else max(width, span)
+    return width
 
 
 def project_grasp(
