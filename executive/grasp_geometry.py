@@ -21,6 +21,9 @@ from robot.types import Pose, RGBDFrame
 GRASP_DEPTH_M = 0.02  # pads' reference point this far under the top surface when the floor allows
 MIN_PAD_OVERLAP_M = 0.006
 DEPTH_NOISE_ALLOWANCE_M = 0.002
+# The rectangle's opening includes 10 mm of clearance per side; a few mm over the hand's 85 mm (pixel
+# rounding, perspective) still closes on the object.
+OPENING_TOLERANCE_M = 0.004
 
 
 @dataclass(frozen=True)
@@ -94,7 +97,7 @@ def grasp_pose_from_rect(
     if opening < 1e-4:
         return GraspPose3D(False, "degenerate rectangle (zero opening)")
     axis /= opening
-    if opening > gripper.max_opening_m:
+    if opening > gripper.max_opening_m + OPENING_TOLERANCE_M:
         return GraspPose3D(
             False, f"needs an opening of {opening * 1000:.0f} mm > {gripper.max_opening_m * 1000:.0f} mm"
         )

@@ -45,8 +45,9 @@ class PickRecord:
 class PickMonitor:
     """Watches every object but the grasped one from the start of a pick to its end."""
 
-    def __init__(self, world: World, finger_links: tuple[int, ...] = ()) -> None:
+    def __init__(self, world: World, pile_objects, finger_links: tuple[int, ...] = ()) -> None:
         self.world = world
+        self.pile_objects = pile_objects
         self.finger_links = finger_links
         self._handled: set[int] = set()
         self._start: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -60,8 +61,8 @@ class PickMonitor:
         """Start watching; the picked object is recognised as the one the fingers touch."""
         self._record = PickRecord(target_index)
         self._handled: set[int] = set()
-        # Objects already in the tray are done with; what lands on them there is no disturbance.
-        self._start = {o.index: self.world.pose(o.body) for o in self.world.objects if not self.world.in_tray(o.body)}
+        # Only the pile is watched: objects in (or dropped near) the tray are done with.
+        self._start = {o.index: self.world.pose(o.body) for o in self.pile_objects()}
 
     def _touches_fingers(self, body: int) -> bool:
         kw = {"physicsClientId": self.world.client}
@@ -116,7 +117,7 @@ class TwinEpisode:
         self.backend.camera.lighting = self.pile.appearance.lighting
         self.backend.clock.advance(0.25)
         self.initial_objects = len(self.world.objects)
-        self.monitor = PickMonitor(self.world, tuple(self.backend.gripper.joints))
+        self.monitor = PickMonitor(self.world, self.pile_objects, tuple(self.backend.gripper.joints))
         self._rng = np.random.default_rng(seed + 17)
 
     # -- ground truth -------------------------------------------------------------------------

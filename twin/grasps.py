@@ -4,8 +4,9 @@ For every object, candidate closing axes come from its shape (across the narrow 
 angle around a standing can or a ball, across a lying cylinder). A candidate is kept only when
 - the object's section along the closing axis fits the open hand with its clearance,
 - nothing covers the object at the grasp centre (a ray from above hits the object first),
-- the two finger footprints, lowered to the grasp height, hit neither neighbours, the object itself
-  nor the table (rays from above through each footprint find the floor under each finger).
+- the two finger footprints, lowered to the grasp height, stay above whatever lies under them
+  (neighbours, the table, a wider part of the object itself: rays from above find that floor) while the
+  pads still overlap the object below its top.
 The kept grasp is projected into the image as a grasp-side rectangle (x, y, h, w, θ) whose w is the
 opening before closing and h the pad width. `GraspCandidate` keeps the 3-D grasp for the oracle.
 """
@@ -127,8 +128,9 @@ def grasps_for_object(
             if width is None or width > MAX_GRASP_WIDTH_M:
                 continue
             finger_offset = width / 2 + g.clearance_m + g.pad_thickness_m / 2
+            # The floor under each finger: whatever the rays from above meet first there — a neighbour,
+            # the table, or a wider lower part of the object itself (the finger then stops above it).
             floor = -np.inf
-            blocked = False
             for side in (-1.0, 1.0):
                 pts = _footprint_points(c + side * finger_offset * u, u, v, g)
                 starts = pts.copy()
@@ -136,12 +138,8 @@ def grasps_for_object(
                 ends = pts.copy()
                 ends[:, 2] = -0.1
                 for b, z in _ray_hits(client, starts, ends):
-                    if b == body:
-                        blocked = True
                     if b >= 0:
                         floor = max(floor, z)
-            if blocked:
-                continue
             grasp_z = max(top_z - GRASP_DEPTH_M, floor + g.pad_below_ee_m + g.min_floor_gap_m)
             if grasp_z > top_z - 0.006 or width + 2 * g.clearance_m > g.max_opening_m:
                 continue

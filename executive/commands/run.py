@@ -28,7 +28,7 @@ def register(subparsers) -> None:
         "--objects",
         type=int,
         default=None,
-        help="objects dropped into the pile (twin; default 3-5; any pushed out of the pile area while it forms are removed)",
+        help="objects dropped into the pile (twin; default 3-5; any pushed out while it forms are removed)",
     )
     p.add_argument("--gui", action="store_true", help="show the PyBullet GUI")
     p.add_argument("--log", default=None, help="MCAP log file (default runs/<timestamp>.mcap)")

@@ -198,8 +198,10 @@ def counterfactual(log: RunLog, tree_path: Path, out: TextIO | None = None) -> i
     print(f"counterfactual: {tree_path} on {log.path}: {len(rows)} decision points, {differing} differ", file=out)
     for k, r in enumerate(rows):
         mark = "DIFFERS" if r.differs else "same"
-        print(f"  #{k:<3} t={r.stamp_s:8.3f}s  {mark:7}  logged {_fmt(r.logged)}  |  {tree_path.name}: {_fmt(r.replayed)}",
-              file=out)
+        print(
+            f"  #{k:<3} t={r.stamp_s:8.3f}s  {mark:7}  logged {_fmt(r.logged)}  |  {tree_path.name}: {_fmt(r.replayed)}",
+            file=out,
+        )
     return 0
 
 
