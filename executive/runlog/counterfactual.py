@@ -199,7 +199,8 @@ def counterfactual(log: RunLog, tree_path: Path, out: TextIO | None = None) -> i
     for k, r in enumerate(rows):
         mark = "DIFFERS" if r.differs else "same"
         print(
-            f"  #{k:<3} t={r.stamp_s:8.3f}s  {mark:7}  logged {_fmt(r.logged)}  |  {tree_path.name}: {_fmt(r.replayed)}",
+            f"  #{k:<3} t={r.stamp_s:8.3f}s  {mark:7}  logged {_fmt(r.logged)}  |  "
+            f"{tree_path.name}: {_fmt(r.replayed)}",
             file=out,
         )
     return 0

@@ -99,7 +99,8 @@ def test_bad_run_options_are_usage_errors(argv, message):
 def test_a_broken_tree_file_is_rejected_before_anything_starts(tmp_path, capsys):
     bad = tmp_path / "bad.xml"
     bad.write_text(
-        '<root BTCPP_format="4"><BehaviorTree ID="Main"><Sequence><Perceive frame="{f}"/><NoSuchNode/></Sequence></BehaviorTree></root>'
+        '<root BTCPP_format="4"><BehaviorTree ID="Main"><Sequence>'
+        '<Perceive frame="{f}"/><NoSuchNode/></Sequence></BehaviorTree></root>'
     )
     args = _run_args("--twin", "--tree", str(bad), "--no-log")
     with pytest.raises(UsageError, match="nothing was started"):
