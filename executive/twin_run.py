@@ -31,7 +31,10 @@ def run_twin_episode(
     return_timings: bool = False,
 ) -> RunSummary | tuple[RunSummary, dict]:
     wall_start = time.perf_counter()
-    episode = TwinEpisode(seed, objects=objects, gui=gui, split=split)
+    try:
+        episode = TwinEpisode(seed, objects=objects, gui=gui, split=split)
+    except RuntimeError as e:  # no display for --gui
+        raise UsageError(f"{'--gui: ' if gui else ''}{e}") from None
     settings = RunSettings(tick_hz=tick_hz, seed=seed)
     ctx = RunContext(
         backend=episode.backend,

@@ -9,6 +9,7 @@ Physics runs at 240 Hz. Simulated time advances only in `step()`.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,6 +39,9 @@ class World:
     """A PyBullet simulation with its own client (DIRECT unless `gui`)."""
 
     def __init__(self, gui: bool = False, with_arm: bool = True, urdf_path: Path = URDF_PATH) -> None:
+        if gui and not os.environ.get("DISPLAY"):
+            # PyBullet's GUI would hang without an X server rather than fail.
+            raise RuntimeError("the PyBullet GUI needs a display, and DISPLAY is not set")
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self.client < 0:
             raise RuntimeError(
