@@ -84,7 +84,12 @@
     <Condition ID="IsPileCleared">
       <input_port name="graph" type="StackGraph">the latest scene</input_port>
       <input_port name="min_objects" type="int" default="1">fewer detections than this counts as cleared</input_port>
-      <description>SUCCESS when fewer than min_objects objects are detected.</description>
+      <input_port name="frame" type="RGBDFrame" default="{frame}">the frame, for the depth check</input_port>
+      <input_port name="region_min" type="list[float]" default="-0.3;-0.8">pile region corner x;y (m, base frame)</input_port>
+      <input_port name="region_max" type="list[float]" default="0.3;-0.2">pile region corner x;y (m, base frame)</input_port>
+      <input_port name="max_height" type="float" default="0.015">depth points higher than this are an object (m)</input_port>
+      <input_port name="min_points" type="int" default="40">this many such points make an undetected object</input_port>
+      <description>SUCCESS when fewer than min_objects objects are detected and, given a frame, the depth image shows nothing higher than max_height above the table inside the pile region (so a detector that misses objects cannot declare the pile cleared).</description>
     </Condition>
     <Action ID="Perceive">
       <output_port name="frame" type="RGBDFrame">the new frame</output_port>

@@ -8,6 +8,7 @@ from py_trees.common import Status
 
 from executive.bt import InputPort, Node
 from perception.types import StackGraph
+from robot.types import RGBDFrame
 
 
 class VerifyHeld(Node):
@@ -81,13 +82,39 @@ def match_boxes(before: list[tuple], after: list[tuple], threshold: float) -> di
 class IsPileCleared(Node):
     ID = "IsPileCleared"
     KIND = "Condition"
-    DESCRIPTION = "SUCCESS when fewer than min_objects objects are detected."
+    DESCRIPTION = (
+        "SUCCESS when fewer than min_objects objects are detected and, given a frame, the depth image shows "
+        "nothing higher than max_height above the table inside the pile region (so a detector that misses "
+        "objects cannot declare the pile cleared)."
+    )
     PORTS = (
         InputPort("graph", StackGraph, description="the latest scene"),
         InputPort("min_objects", int, default=1, description="fewer detections than this counts as cleared"),
+        InputPort("frame", RGBDFrame, default="{frame}", description="the frame, for the depth check"),
+        InputPort(
+            "region_min", "list[float]", default="-0.3;-0.8", description="pile region corner x;y (m, base frame)"
+        ),
+        InputPort(
+            "region_max", "list[float]", default="0.3;-0.2", description="pile region corner x;y (m, base frame)"
+        ),
+        InputPort("max_height", float, default=0.015, description="depth points higher than this are an object (m)"),
+        InputPort("min_points", int, default=40, description="this many such points make an undetected object"),
     )
 
     def update(self) -> Status:
         n = len(self.get_input("graph").detections)
+        if n >= self.get_input("min_objects"):
+            self.feedback_message = f"{n} objects left"
+            return Status.FAILURE
+        if self.has_input("frame"):
+            from executive.grasp_geometry import points_in_base
+
+            pts = points_in_base(self.get_input("frame"))
+            lo, hi = self.get_input("region_min"), self.get_input("region_max")
+            inside = (pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) & (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1])
+            high = int((inside & (pts[:, 2] > self.get_input("max_height"))).sum())
+            if high >= self.get_input("min_points"):
+                self.feedback_message = f"nothing detected, but {high} depth points stand above the table"
+                return Status.FAILURE
         self.feedback_message = f"{n} objects left"
-        return Status.SUCCESS if n < self.get_input("min_objects") else Status.FAILURE
+        return Status.SUCCESS
