@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from perception.grasp_association import grasp_object_overlap
 from perception.types import Detection, GraspRect
 
 
@@ -98,20 +99,6 @@ def select_secure_target(
     return TargetChoice(ranked[0] if ranked else None, ranked, scores, reasons)
 
 
-def box_rect_overlap(box_xyxy: tuple[float, float, float, float], rect: GraspRect) -> float:
-    """K(o, g) = area(o ∩ g) / area(g), the share of the grasp rectangle inside the object's box."""
-    import cv2
-
-    poly = rect.corners().astype(np.float32)
-    area = float(cv2.contourArea(poly))
-    if area <= 0:
-        return 0.0
-    x1, y1, x2, y2 = box_xyxy
-    box = np.array([[x1, y1], [x2, y1], [x2, y2], [x1, y2]], dtype=np.float32)
-    inter, _ = cv2.intersectConvexConvex(poly, box)
-    return float(inter) / area
-
-
 @dataclass(frozen=True)
 class GraspChoice:
     grasp: int | None
@@ -128,7 +115,7 @@ def select_grasp(
 ) -> GraspChoice:
     """§4.5: grasps with K(o, g) > min_overlap belong to the object; the one nearest its box centre wins."""
     cx, cy = (box_xyxy[0] + box_xyxy[2]) / 2, (box_xyxy[1] + box_xyxy[3]) / 2
-    overlaps = {k: box_rect_overlap(box_xyxy, g) for k, g in enumerate(grasps)}
+    overlaps = {k: grasp_object_overlap(box_xyxy, g) for k, g in enumerate(grasps)}
     distances = {k: float(np.hypot(g.cx - cx, g.cy - cy)) for k, g in enumerate(grasps)}
     ranked = sorted(
         (k for k in overlaps if overlaps[k] > min_overlap and k not in exclude),

@@ -1,0 +1,32 @@
+"""Secure-grasp reasoning on hand-made adjacency matrices (paper §3.1)."""
+
+import numpy as np
+
+from perception.reasoning import decide_edges, power_rule_candidates, select_secure_target, uncovered
+from perception.types import Detection
+
+
+def test_decision_rule_needs_both_thresholds():
+    p = np.array([[0, 0.9, 0.4], [0.2, 0, 0.6], [0.55, 0.7, 0]])
+    a = decide_edges(p)
+    # 0→1 (0.9 > 0.2), 1→2 loses to 2→1 (0.6 < 0.7), 2→0 (0.55 > 0.4)
+    np.testing.assert_array_equal(a, [[0, 1, 0], [0, 0, 0], [1, 1, 0]])
+
+
+def test_power_rule_finds_the_top_of_the_longest_chain():
+    # o1 on o2 on o3, o4 alone: A² ≠ 0, A³ = 0 → the row of A² with a 1 is o1
+    a = np.zeros((4, 4), int)
+    a[0, 1] = a[1, 2] = 1
+    assert power_rule_candidates(a) == [0]
+    assert uncovered(a) == [0, 3]
+    assert power_rule_candidates(np.zeros((3, 3), int)) == [0, 1, 2]
+
+
+def test_select_secure_target_never_picks_a_covered_object():
+    dets = [Detection((0, 0, 10, 10), "box", s) for s in (0.99, 0.5, 0.8)]
+    p = np.array([[0, 0, 0], [0.9, 0, 0], [0, 0, 0]])  # 1 rests on 0
+    choice = select_secure_target(dets, p)
+    assert choice.target == 1 and 0 not in choice.candidates
+    assert "covered" in choice.reasons[0]
+    strict = select_secure_target(dets, np.array([[0, 0, 0], [0.4, 0, 0], [0, 0, 0]]), cover_threshold=0.3)
+    assert 0 not in strict.candidates
