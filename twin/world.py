@@ -81,7 +81,7 @@ class World:
 
     def _build_tray(self) -> int:
         """A shallow open tray: a base plate and four low walls."""
-        half, wall, h = 0.13, 0.006, 0.04
+        half, wall, h = 0.15, 0.006, 0.07
         shapes, halves, frames = [], [], []
         for hx, hy, cx, cy, cz, hz in [
             (half, half, 0, 0, 0.003, 0.003),
@@ -127,7 +127,7 @@ class World:
 
     def in_tray(self, body: int) -> bool:
         p, _ = self.pose(body)
-        return bool(np.all(np.abs(p[:2] - DROP_ZONE[:2]) < 0.14) and p[2] < 0.2)
+        return bool(np.all(np.abs(p[:2] - DROP_ZONE[:2]) < 0.16) and p[2] < 0.2)
 
     # -- time -----------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
