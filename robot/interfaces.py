@@ -33,7 +33,8 @@ class Arm(Protocol):
 
 @runtime_checkable
 class Gripper(Protocol):
-    def open(self) -> None: ...
+    def open(self, width_m: float | None = None) -> None:
+        """Open fully, or to a gap of width_m between the pads (pre-shaping for a grasp in clutter)."""
 
     def close(self, force_limit_n: float) -> None:
         """Close until the fingers stall against an object or reach the end; force limited."""

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robot.gripper_geometry import KG2
 from robot.kinova_sdk import (
     EthernetCommConfig,
     HandMode,
@@ -519,8 +520,17 @@ class KinovaGen2Gripper:
         """Finger joint positions (rad), 0 = open."""
         return self.finger_units() * FINGER_UNITS_TO_RAD
 
-    def open(self) -> None:
-        self._start(0.0, closing=False, squeeze_units=0.0)
+    def open(self, width_m: float | None = None) -> None:
+        """Open fully, or to a pad gap of width_m. The gap is mapped linearly onto finger units (85 mm at
+        0, closed at 6800): an uncalibrated approximation of the KG-2's curved finger path; the twin and the
+        grasp planner only rely on the fingers ending no closer than that gap."""
+        if width_m is None:
+            self._start(0.0, closing=False, squeeze_units=0.0)
+            return
+        if not np.isfinite(width_m) or width_m < 0:
+            raise ValueError(f"width_m must be a finite number ≥ 0, got {width_m}")
+        gap = min(float(width_m), KG2.max_opening_m)
+        self._start(FINGER_CLOSED_UNITS * (1.0 - gap / KG2.max_opening_m), closing=False, squeeze_units=0.0)
 
     def close(self, force_limit_n: float) -> None:
         if not np.isfinite(force_limit_n) or force_limit_n < 0:

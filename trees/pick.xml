@@ -5,7 +5,7 @@
        carry it to the drop zone, open, go back to the observe pose. -->
   <BehaviorTree ID="ExecutePick">
     <Sequence>
-      <Release name="OpenHand"/>
+      <Release name="PreShape" opening="{opening}"/>
       <ExecuteTrajectory name="ToPregrasp" plan="{plan}" segment="to_pregrasp" pick_target="{target}"/>
       <ExecuteTrajectory name="Approach" plan="{plan}" segment="approach" pick_target="{target}"/>
       <Grip force="20"/>
@@ -86,7 +86,8 @@
       <description>Plan a validated joint move from the current state back to the observe pose (segment 'to_observe').</description>
     </Action>
     <Action ID="Release">
-      <description>Open the hand fully; SUCCESS once the fingers have stopped.</description>
+      <input_port name="opening" type="float" default="0.085">gap between the pads to open to (m); the full 0.085 by default</input_port>
+      <description>Open the hand, fully or to a given gap between the pads (the pre-shape before an approach, so the open fingers fit where the grasp was checked to fit); SUCCESS once the fingers have stopped.</description>
     </Action>
     <Action ID="SelectGrasp">
       <input_port name="graph" type="StackGraph">detections</input_port>

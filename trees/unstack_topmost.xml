@@ -108,7 +108,8 @@
       <description>Plan a validated joint move from the current state back to the observe pose (segment 'to_observe').</description>
     </Action>
     <Action ID="Release">
-      <description>Open the hand fully; SUCCESS once the fingers have stopped.</description>
+      <input_port name="opening" type="float" default="0.085">gap between the pads to open to (m); the full 0.085 by default</input_port>
+      <description>Open the hand, fully or to a given gap between the pads (the pre-shape before an approach, so the open fingers fit where the grasp was checked to fit); SUCCESS once the fingers have stopped.</description>
     </Action>
     <Action ID="SelectGrasp">
       <input_port name="graph" type="StackGraph">detections</input_port>

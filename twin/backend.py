@@ -24,7 +24,10 @@ ARM_JOINTS = [f"j2n6s200_joint_{k}" for k in range(1, 7)]
 FINGER_JOINTS = ["j2n6s200_joint_finger_1", "j2n6s200_joint_finger_2"]
 EE_LINK = "j2n6s200_end_effector"
 FINGER_CLOSED_M = 0.0425
+MAX_OPENING_M = 2 * FINGER_CLOSED_M  # pad gap with both fingers open
 FINGER_SPEED_M_S = 0.05
+STALL_SPEED_M_S = 1e-3  # a closing finger slower than this has met the object
+FINGER_LATCH_SQUEEZE_M = 0.003  # a stalled finger's frozen command lies this far inside the object
 
 
 def _joint_map(world: World) -> dict[str, int]:
@@ -142,15 +145,25 @@ class TwinArm:
 
 
 class TwinGripper:
-    """Two prismatic fingers closing with a force limit; 'holding' = stalled short of closed."""
+    """Two prismatic fingers closing with a force limit; 'holding' = stalled short of closed.
+
+    The KG-2's fingers are driven through worm gears, which the object cannot back-drive: a finger
+    that has stalled on the object stays where it stalled. The twin models that with a latch: once a
+    finger stops short of its command, its command freezes a few millimetres inside the object, so it
+    keeps squeezing with its force limit but no longer follows the object outwards. Without the latch
+    both fingers push with the same saturated force and the held object floats sideways between them
+    under the arm's accelerations until one finger reaches its open stop and the object slips out.
+    """
 
     def __init__(self, world: World, clock: SimClock, friction: float = 1.2) -> None:
         self.world = world
         jm = _joint_map(world)
         self.joints = [jm[n] for n in FINGER_JOINTS]
         self._target = 0.0
+        self._closing = False
         self._command = 0.0
         self._force = 20.0
+        self._latched: list[float | None] = [None, None]  # per finger: the frozen command
         for j in self.joints:
             pb.changeDynamics(
                 world.arm, j, lateralFriction=friction, spinningFriction=0.01, physicsClientId=world.client
@@ -162,22 +175,35 @@ class TwinGripper:
         # (PyBullet's maxJointVelocity would limit every joint of the arm, not just the fingers).
         step = FINGER_SPEED_M_S * DT
         self._command = float(np.clip(self._target, self._command - step, self._command + step))
+        commands = [self._command, self._command]
+        if self._closing:
+            q, dq = self.finger_positions(), self.finger_velocities()
+            for k in range(2):
+                stalled = abs(dq[k]) < STALL_SPEED_M_S and self._command - q[k] > FINGER_LATCH_SQUEEZE_M
+                if self._latched[k] is None and stalled:
+                    self._latched[k] = float(q[k]) + FINGER_LATCH_SQUEEZE_M
+                if self._latched[k] is not None:
+                    commands[k] = self._latched[k]
         pb.setJointMotorControlArray(
             self.world.arm,
             self.joints,
             pb.POSITION_CONTROL,
-            targetPositions=[self._command] * 2,
+            targetPositions=commands,
             forces=[self._force] * 2,
             positionGains=[0.3] * 2,
             targetVelocities=[0.0] * 2,
             physicsClientId=self.world.client,
         )
 
-    def open(self) -> None:
-        self._target, self._force = 0.0, 20.0
+    def open(self, width_m: float | None = None) -> None:
+        """Open fully, or to a gap of width_m between the pads (the pre-shape before an approach)."""
+        gap = MAX_OPENING_M if width_m is None else float(np.clip(width_m, 0.0, MAX_OPENING_M))
+        self._target, self._force, self._closing = (MAX_OPENING_M - gap) / 2, 20.0, False
+        self._latched = [None, None]
 
     def close(self, force_limit_n: float) -> None:
-        self._target, self._force = FINGER_CLOSED_M, float(force_limit_n)
+        self._target, self._force, self._closing = FINGER_CLOSED_M, float(force_limit_n), True
+        self._latched = [None, None]
 
     def finger_positions(self) -> np.ndarray:
         states = pb.getJointStates(self.world.arm, self.joints, physicsClientId=self.world.client)
@@ -190,9 +216,13 @@ class TwinGripper:
     def is_moving(self) -> bool:
         return bool(np.any(np.abs(self.finger_velocities()) > 1e-3))
 
+    @property
+    def commanded_shut(self) -> bool:
+        return self._closing
+
     def is_holding(self) -> bool:
         """Closed on something: commanded shut, yet the fingers stopped at least 4 mm short of closed."""
-        return bool(self._target > 0 and float(np.sum(self.finger_positions())) < 2 * FINGER_CLOSED_M - 0.004)
+        return bool(self._closing and float(np.sum(self.finger_positions())) < 2 * FINGER_CLOSED_M - 0.004)
 
 
 class TwinCamera:

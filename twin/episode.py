@@ -7,6 +7,7 @@ tips over by more than 20° (`PickMonitor`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,13 +44,25 @@ class PickRecord:
 
 
 class PickMonitor:
-    """Watches every object but the grasped one from the start of a pick to its end."""
+    """Watches every pile object but the picked one from the start of a pick to its end.
 
-    def __init__(self, world: World, pile_objects, finger_links: tuple[int, ...] = ()) -> None:
+    The picked object is the one pinched between both fingers while the hand is commanded shut. An
+    object the open fingers merely bump (or fling away) on the way down stays watched, and so does a
+    second object lifted along with the first: both make the pick insecure.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        pile_objects,
+        finger_links: tuple[int, ...] = (),
+        hand_shut: Callable[[], bool] = lambda: True,
+    ) -> None:
         self.world = world
         self.pile_objects = pile_objects
         self.finger_links = finger_links
-        self._handled: set[int] = set()
+        self.hand_shut = hand_shut
+        self._picked: int | None = None
         self._start: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._record: PickRecord | None = None
 
@@ -58,26 +71,30 @@ class PickMonitor:
         return self._record is not None
 
     def begin(self, target_index: int | None = None) -> None:
-        """Start watching; the picked object is recognised as the one the fingers touch."""
+        """Start watching; the picked object is recognised as the one the closing fingers pinch."""
         self._record = PickRecord(target_index)
-        self._handled: set[int] = set()
+        self._picked = None
         # Only the pile is watched: objects in (or dropped near) the tray are done with.
         self._start = {o.index: self.world.pose(o.body) for o in self.pile_objects()}
 
-    def _touches_fingers(self, body: int) -> bool:
+    def _fingers_touching(self, body: int) -> int:
         kw = {"physicsClientId": self.world.client}
-        return any(pb.getContactPoints(self.world.arm, body, linkIndexA=link, **kw) for link in self.finger_links)
+        return sum(bool(pb.getContactPoints(self.world.arm, body, linkIndexA=link, **kw)) for link in self.finger_links)
 
     def observe(self) -> None:
         if self._record is None:
             return
+        if self._picked is None and self.hand_shut():
+            pinched = [
+                o.index
+                for o in self.world.objects
+                if o.index in self._start and self._fingers_touching(o.body) == len(self.finger_links)
+            ]
+            if pinched:
+                self._picked = min(pinched)
+                self._record.disturbed.pop(self._picked, None)
         for o in self.world.objects:
-            if o.index in self._handled or o.index not in self._start:
-                continue
-            if self._touches_fingers(o.body):
-                # The object the hand closes on is the one being picked, not a disturbed neighbour.
-                self._handled.add(o.index)
-                self._record.disturbed.pop(o.index, None)
+            if o.index == self._picked or o.index not in self._start:
                 continue
             p0, q0 = self._start[o.index]
             p, q = self.world.pose(o.body)
@@ -89,7 +106,7 @@ class PickMonitor:
         self.observe()
         record, self._record = self._record, None
         if record is not None:
-            record.target_index = min(self._handled) if len(self._handled) == 1 else record.target_index
+            record.target_index = self._picked if self._picked is not None else record.target_index
         return record
 
 
@@ -117,7 +134,10 @@ class TwinEpisode:
         self.backend.camera.lighting = self.pile.appearance.lighting
         self.backend.clock.advance(0.25)
         self.initial_objects = len(self.world.objects)
-        self.monitor = PickMonitor(self.world, self.pile_objects, tuple(self.backend.gripper.joints))
+        gripper = self.backend.gripper
+        self.monitor = PickMonitor(
+            self.world, self.pile_objects, tuple(gripper.joints), hand_shut=lambda: gripper.commanded_shut
+        )
         self._rng = np.random.default_rng(seed + 17)
 
     # -- ground truth -------------------------------------------------------------------------

@@ -78,7 +78,13 @@ def candidate_axes(
     axes = [(u, k) for u, k in axes if u is not None]
     # The two most horizontal body axes span the grasp plane.
     axes.sort(key=lambda uk: -np.linalg.norm(rot[:2, uk[1]]))
-    for u, _ in axes[:2]:
+    directions = [u for u, _ in axes[:2]]
+    if shape.kind == "mesh" and directions:
+        # An irregular mesh (a duck on its side) often has no graspable section along its body axes
+        # but does have one in between: try the diagonals too; measured_section decides.
+        a0 = float(np.arctan2(directions[0][1], directions[0][0]))
+        directions += [np.array([np.cos(a0 + d), np.sin(a0 + d), 0.0]) for d in np.deg2rad([45.0, 135.0])]
+    for u in directions:
         v = np.array([-u[1], u[0], 0.0])
         along = _section(half, rot, v)
         out.append((center, u, max(0.0, along / 2 - KG2.pad_width_m / 2 - 0.006)))

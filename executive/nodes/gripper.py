@@ -5,6 +5,7 @@ from __future__ import annotations
 from py_trees.common import Status
 
 from executive.bt import InputPort, Node
+from robot.gripper_geometry import KG2
 
 SETTLE_S = 0.15  # the fingers must have been still this long before the motion counts as done
 TIMEOUT_S = 3.0
@@ -47,8 +48,20 @@ class Grip(_HandMotion):
 
 class Release(_HandMotion):
     ID = "Release"
-    DESCRIPTION = "Open the hand fully; SUCCESS once the fingers have stopped."
-    PORTS = ()
+    DESCRIPTION = (
+        "Open the hand, fully or to a given gap between the pads (the pre-shape before an approach, so the open "
+        "fingers fit where the grasp was checked to fit); SUCCESS once the fingers have stopped."
+    )
+    PORTS = (
+        InputPort(
+            "opening",
+            float,
+            default=KG2.max_opening_m,
+            description="gap between the pads to open to (m); the full 0.085 by default",
+        ),
+    )
 
     def command(self) -> None:
-        self.context.backend.gripper.open()
+        opening = self.get_input("opening")
+        full = opening >= KG2.max_opening_m
+        self.context.backend.gripper.open(None if full else opening)

@@ -62,7 +62,7 @@ class _ReplayArm:
 
 
 class _ReplayGripper:
-    def open(self) -> None:
+    def open(self, width_m: float | None = None) -> None:
         raise ReplayStop("gripper")
 
     def close(self, force_limit_n: float) -> None:

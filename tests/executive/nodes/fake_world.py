@@ -98,9 +98,11 @@ class FakeArm:
 class FakeGripper:
     def __init__(self, width_held: float = 0.0) -> None:
         self.closed, self.width_held = False, width_held
+        self.opened_to: float | None = None
 
-    def open(self) -> None:
+    def open(self, width_m: float | None = None) -> None:
         self.closed = False
+        self.opened_to = width_m
 
     def close(self, force_limit_n: float) -> None:
         self.closed = True
