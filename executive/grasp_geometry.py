@@ -19,7 +19,6 @@ from robot.gripper_geometry import KG2, GripperGeometry
 from robot.types import Pose, RGBDFrame
 
 GRASP_DEPTH_M = 0.02  # pads' reference point this far under the top surface when the floor allows
-MIN_PAD_OVERLAP_M = 0.006
 DEPTH_NOISE_ALLOWANCE_M = 0.002
 # The rectangle's opening includes 10 mm of clearance per side; a few mm over the hand's 85 mm (pixel
 # rounding, perspective) still closes on the object.
@@ -117,7 +116,7 @@ def grasp_pose_from_rect(
     grasp_z = max(top[2] - GRASP_DEPTH_M, floor + gripper.pad_below_ee_m + gripper.min_floor_gap_m)
     yaw = float(np.arctan2(axis[1], axis[0]))
     center = (float(top[0]), float(top[1]), float(grasp_z))
-    if grasp_z > top[2] - MIN_PAD_OVERLAP_M:
+    if grasp_z > top[2] + gripper.pad_below_ee_m - gripper.min_pad_overlap_m:
         return GraspPose3D(
             False,
             f"fingers would land on something {floor:.3f} m high, too close to the top ({top[2]:.3f} m)",

@@ -18,6 +18,7 @@ class GripperGeometry:
     pad_below_ee_m: float = 0.012  # the pads reach this far below the end-effector point (fingertips)
     clearance_m: float = 0.010  # free space kept on each side of the object when the hand descends
     min_floor_gap_m: float = 0.004  # pad bottom stays this far above whatever lies under the finger
+    min_pad_overlap_m: float = 0.015  # the pads reach at least this far down the object's side from its top
 
 
 KG2 = GripperGeometry()

@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- The upper bound: the paper's policy on the twin's exact scene (ground-truth objects, relations and
-     grasps). Twin only. -->
+     grasps; the grasps only on objects nothing rests on, so no rectangle of a covered neighbour can be
+     associated with the target). Twin only. -->
 <root BTCPP_format="4" main_tree_to_execute="Unstack">
   <include path="pick.xml"/>
 
@@ -14,7 +15,7 @@
         <Fallback>
           <IsPileCleared graph="{graph}"/>
           <Sequence name="PickOne">
-            <DetectGrasps source="ground_truth" frame="{frame}" grasps="{grasps}"/>
+            <DetectGrasps source="ground_truth" uncovered_only="true" frame="{frame}" grasps="{grasps}"/>
             <Fallback>
               <Sequence>
                 <SubTree ID="PlanSecurePick" _autoremap="true"/>
@@ -59,6 +60,7 @@
       <input_port name="frame" type="RGBDFrame">the frame to detect grasps in</input_port>
       <input_port name="source" type="str" default="csl_yolo">csl_yolo | ground_truth</input_port>
       <input_port name="weights" type="str" default="csl-yolo-twin.safetensors">CSL-YOLO weights file</input_port>
+      <input_port name="uncovered_only" type="bool" default="false">ground_truth only: just the grasps on objects nothing rests on (a perfect secure-grasp detector: the oracle's upper bound)</input_port>
       <output_port name="grasps" type="GraspRects">list of GraspRect, best first</output_port>
       <description>Detect grasp rectangles (x, y, h, w, θ). source=csl_yolo runs CSL-YOLO on the colour image; source=ground_truth uses the twin's geometric grasps (oracle baseline, twin only).</description>
     </Action>

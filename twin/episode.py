@@ -173,12 +173,17 @@ class TwinEpisode:
         dets = [Detection(tuple(boxes[k]), objs[k].spec.category, 1.0, object_id=n) for n, k in enumerate(keep)]
         return StackGraph(dets, adj.astype(float)), [objs[k].index for k in keep]
 
-    def ground_truth_grasps(self) -> list[GraspRect]:
-        """Geometric grasps of every pile object whose centre the last frame shows on that object."""
+    def ground_truth_grasps(self, uncovered_only: bool = False) -> list[GraspRect]:
+        """Geometric grasps of every pile object whose centre the last frame shows on that object; with
+        uncovered_only, only of the objects nothing rests on (a perfect detector of secure grasps)."""
         rects: list[GraspRect] = []
         camera = self.backend.camera.model
         seg = self.backend.camera.last_segmentation
-        for o in self.pile_objects():
+        objects = self.pile_objects()
+        if uncovered_only and objects:
+            covered = support_adjacency(self.world.client, [o.body for o in objects]).any(axis=0)
+            objects = [o for o, c in zip(objects, covered, strict=True) if not c]
+        for o in objects:
             for c in grasps_for_object(self.world.client, o.body, o.spec.shape, camera, self.world.table, self._rng):
                 if seg is None or visible_at_center(c.rect, seg, o.body):
                     rects.append(c.rect)

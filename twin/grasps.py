@@ -6,7 +6,10 @@ angle around a standing can or a ball, across a lying cylinder). A candidate is 
 - nothing covers the object at the grasp centre (a ray from above hits the object first),
 - the two finger footprints, lowered to the grasp height, stay above whatever lies under them
   (neighbours, the table, a wider part of the object itself: rays from above find that floor) while the
-  pads still overlap the object below its top.
+  pads still overlap the object below its top;
+- the pads also stay above any other object that reaches into the space they sweep while closing
+  (horizontal rays find it: a wider plate under a plate), so a grasp never pinches two objects.
+The hand approaches pre-shaped to the rectangle's opening, which is what the footprints assume.
 The kept grasp is projected into the image as a grasp-side rectangle (x, y, h, w, θ) whose w is the
 opening before closing and h the pad width. `GraspCandidate` keeps the 3-D grasp for the oracle.
 """
@@ -26,6 +29,7 @@ from twin.objects import MAX_GRASP_WIDTH_M, Shape
 RAY_TOP_Z = 1.0
 GRASP_DEPTH_M = 0.02  # how far below the top surface the pad centres go, when the floor allows
 MAX_GRASPS_PER_OBJECT = 8
+ROWS = 9  # heights of horizontal rays through the pads' band (≈ 4 mm apart)
 
 
 @dataclass(frozen=True)
@@ -130,13 +134,14 @@ def grasps_for_object(
                 continue  # something lies on the object here, or the section misses it
             # The section the pads can touch, measured with horizontal rays (a mug's handle, a duck's
             # tail or a tilt make the bounding box much wider than what the fingers close on).
-            width = measured_section(client, body, c, u, v, top_z, bound, g)
-            if width is None or width > MAX_GRASP_WIDTH_M:
+            section = measured_section(client, body, c, u, v, top_z, bound, g)
+            if section is None or section[0] > MAX_GRASP_WIDTH_M:
                 continue
+            width, intruder_z = section
             finger_offset = width / 2 + g.clearance_m + g.pad_thickness_m / 2
             # The floor under each finger: whatever the rays from above meet first there — a neighbour,
             # the table, or a wider lower part of the object itself (the finger then stops above it).
-            floor = -np.inf
+            floor = intruder_z
             for side in (-1.0, 1.0):
                 pts = _footprint_points(c + side * finger_offset * u, u, v, g)
                 starts = pts.copy()
@@ -147,7 +152,7 @@ def grasps_for_object(
                     if b >= 0:
                         floor = max(floor, z)
             grasp_z = max(top_z - GRASP_DEPTH_M, floor + g.pad_below_ee_m + g.min_floor_gap_m)
-            if grasp_z > top_z - 0.006 or width + 2 * g.clearance_m > g.max_opening_m:
+            if grasp_z > top_z + g.pad_below_ee_m - g.min_pad_overlap_m or width + 2 * g.clearance_m > g.max_opening_m:
                 continue
             rect = project_grasp(camera, np.array([c[0], c[1], top_z]), u, width + 2 * g.clearance_m, g.pad_width_m)
             if rect is None:
@@ -168,17 +173,21 @@ def measured_section(
     top_z: float,
     bound: float,
     g: GripperGeometry = KG2,
-) -> float | None:
-    """Width of the object along u through c, in the band the pads reach below its top; None if missed."""
+) -> tuple[float, float] | None:
+    """(width, intruder_z): the object's width along u through c, in the band the pads reach below its
+    top, and the height of the highest place where another object reaches into the space the closing pads
+    sweep (a wider book under the target, a plate under a plate; -inf if none): the pads must stay above
+    it or they would pinch that object too and lift both. None if the rays miss the object."""
     z_lo = max(0.002, top_z - GRASP_DEPTH_M - g.pad_below_ee_m)
     reach = bound / 2 + 0.05
-    starts, ends = [], []
-    for z in np.linspace(z_lo, top_z - 0.002, 4):
+    starts, ends, mids = [], [], []
+    for z in np.linspace(z_lo, top_z - 0.002, ROWS):
         for b in (-0.4, 0.0, 0.4):
             mid = np.array([c[0], c[1], z]) + v * b * g.pad_width_m
             for side in (-1.0, 1.0):
                 starts.append(mid + side * u * reach)
                 ends.append(mid)
+                mids.append(mid)
     res = pb.rayTestBatch(starts, ends, physicsClientId=client)
     width = None
     for k in range(0, len(res), 2):
@@ -186,7 +195,15 @@ def measured_section(
         if a[0] == body and b[0] == body:
             span = float(abs((np.asarray(b[3]) - np.asarray(a[3])) @ u))
             width = span if width is None else max(width, span)
-    return width
+    if width is None:
+        return None
+    # Between the open pads' inner faces: anything but the target that a horizontal ray meets first.
+    sweep = width / 2 + g.clearance_m + g.pad_thickness_m
+    intruder_z = -np.inf
+    for r, mid in zip(res, mids, strict=True):
+        if r[0] >= 0 and r[0] != body and abs((np.asarray(r[3]) - mid) @ u) < sweep:
+            intruder_z = max(intruder_z, float(mid[2]) + (top_z - 0.002 - z_lo) / (ROWS - 1))  # to the next row
+    return width, intruder_z
 
 
 def project_grasp(

@@ -22,6 +22,13 @@ class DetectGrasps(Node):
         InputPort("frame", RGBDFrame, description="the frame to detect grasps in"),
         InputPort("source", str, default="csl_yolo", description="csl_yolo | ground_truth"),
         InputPort("weights", str, default=str(DEFAULT_CSL_YOLO_WEIGHTS.name), description="CSL-YOLO weights file"),
+        InputPort(
+            "uncovered_only",
+            bool,
+            default=False,
+            description="ground_truth only: just the grasps on objects nothing rests on (a perfect secure-grasp "
+            "detector: the oracle's upper bound)",
+        ),
         OutputPort("grasps", "GraspRects", description="list of GraspRect, best first"),
     )
 
@@ -46,7 +53,7 @@ class DetectGrasps(Node):
         if self.context.recorded is not None:
             grasps = list(self.context.recorded.grasps)
         elif self.get_input("source") == "ground_truth":
-            grasps = self.context.ground_truth.ground_truth_grasps()
+            grasps = self.context.ground_truth.ground_truth_grasps(uncovered_only=self.get_input("uncovered_only"))
         else:
             grasps = self.context.models.csl_yolo(weights_path(self.get_input("weights"))).predict(frame.color)
         grasps = sorted(grasps, key=lambda g: -g.score)

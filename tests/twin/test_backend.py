@@ -79,3 +79,43 @@ def test_the_camera_gives_a_realsense_like_frame(twin):
     p = frame.T_base_camera[:3, :3] @ k.deproject(k.cx, k.cy, float(frame.depth_m[int(k.cy), int(k.cx)]))
     p += frame.T_base_camera[:3, 3]
     assert abs(p[2]) < 0.003
+
+
+def test_the_hand_pre_shapes_to_a_given_opening(twin):
+    _, backend = twin
+    backend.gripper.open(0.05)
+    backend.clock.advance(1.0)
+    gap = 0.085 - backend.gripper.finger_positions().sum()
+    assert gap == pytest.approx(0.05, abs=0.001)
+    assert not backend.gripper.commanded_shut and not backend.gripper.is_holding()
+    backend.gripper.open()
+    backend.clock.advance(1.0)
+    assert 0.085 - backend.gripper.finger_positions().sum() == pytest.approx(0.085, abs=0.001)
+
+
+def test_a_held_box_stays_between_the_fingers_through_the_transfer(twin):
+    """Stalled fingers hold where they stopped (the KG-2's worm gears): the box cannot float sideways
+    between two saturated fingers and slip out while the arm swings to the drop zone."""
+    world, backend = twin
+    kin, limits = Kinematics.from_urdf(), load_limits()
+    spec = ObjectSpec("can", 0, Shape("cylinder", radius=0.028, height=0.07, mass=0.15))
+    can = world.add_object(spec, np.array([PILE_CENTER[0], PILE_CENTER[1], 0.035]), np.array([0, 0, 0, 1.0]))
+    world.settle(0.5)
+    grasp = top_down_grasp((PILE_CENTER[0], PILE_CENTER[1], 0.05), 0.0)
+    plan = plan_pick(kin, backend.arm.joint_state().position, grasp, top_down_grasp((0.3, 0.25, 0.13), 0.0), limits)
+    backend.gripper.open(0.076)
+    for name in ("to_pregrasp", "approach"):
+        _follow(backend, plan[name].trajectory)
+    backend.gripper.close(20.0)
+    backend.clock.advance(1.2)
+    start = backend.gripper.finger_positions()
+    worst = 0.0
+    for name in ("lift", "transfer"):
+        backend.arm.execute(plan[name].trajectory)
+        while backend.arm.is_moving():
+            backend.clock.advance(1 / 240)
+            worst = max(worst, float(np.abs(backend.gripper.finger_positions() - start).max()))
+    assert backend.gripper.is_holding()
+    assert worst < 0.004, f"a finger was pushed {worst * 1000:.1f} mm while carrying"
+    p = world.pose(can.body)[0]
+    assert np.linalg.norm(p[:2] - np.array([0.3, 0.25])) < 0.03, "the can arrived above the drop zone"

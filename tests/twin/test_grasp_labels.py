@@ -1,0 +1,76 @@
+"""Ground-truth grasp rectangles never pinch two objects and never start on a neighbour."""
+
+import numpy as np
+import pybullet as pb
+import pytest
+
+from robot.gripper_geometry import KG2
+from twin.camera import CameraModel
+from twin.episode import PickMonitor
+from twin.grasps import grasps_for_object
+from twin.objects import ObjectSpec, Shape
+from twin.world import PILE_CENTER, World
+
+
+@pytest.fixture
+def world():
+    w = World()
+    yield w
+    w.close()
+
+
+def _puck(world, x, y, z, radius=0.030, height=0.022):
+    spec = ObjectSpec("plate", 0, Shape("cylinder", radius=radius, height=height, mass=0.08))
+    return world.add_object(spec, np.array([x, y, z]), np.array([0, 0, 0, 1.0]))
+
+
+def test_a_puck_on_an_offset_puck_is_grasped_above_the_lower_one(world):
+    cx, cy = PILE_CENTER[0], PILE_CENTER[1]
+    _puck(world, cx, cy, 0.011)
+    top = _puck(world, cx + 0.012, cy, 0.033, radius=0.027)
+    world.settle(1.0)
+    grasps = grasps_for_object(
+        world.client, top.body, top.spec.shape, CameraModel(), world.table, np.random.default_rng(0)
+    )
+    assert grasps, "the upper puck still has grasps, high enough to miss the lower one"
+    for g in grasps:
+        pad_bottom = g.center[2] - KG2.pad_below_ee_m
+        assert pad_bottom >= 0.022 + 0.002, f"pads reach {pad_bottom:.3f} m, into the lower puck (top 0.022 m)"
+
+
+def test_an_object_reaching_into_the_closing_pads_rules_the_grasp_out(world):
+    cx, cy = PILE_CENTER[0], PILE_CENTER[1]
+    # A 20 mm book flat on a book 14 mm wider across: the lower book is not under the open fingers'
+    # footprints (they are 30 mm out) but inside the space the pads sweep while closing.
+    lower = ObjectSpec("book", 0, Shape("box", (0.06, 0.027, 0.014), mass=0.2))
+    world.add_object(lower, np.array([cx, cy, 0.014]), np.array([0, 0, 0, 1.0]))
+    upper = ObjectSpec("book", 1, Shape("box", (0.05, 0.020, 0.010), mass=0.05))
+    top = world.add_object(upper, np.array([cx, cy, 0.038]), np.array([0, 0, 0, 1.0]))
+    world.settle(1.0)
+    grasps = grasps_for_object(
+        world.client, top.body, top.spec.shape, CameraModel(), world.table, np.random.default_rng(0)
+    )
+    assert grasps == [], "the pads would pinch both books"
+    # The same book, once the lower one is gone and it lies on the table, is graspable.
+    world.remove_object(world.objects[0])
+    world.settle(1.0)
+    assert grasps_for_object(
+        world.client, top.body, top.spec.shape, CameraModel(), world.table, np.random.default_rng(0)
+    )
+
+
+def test_a_neighbour_pushed_during_a_pick_makes_it_insecure(world):
+    cx, cy = PILE_CENTER[0], PILE_CENTER[1]
+    a = _puck(world, cx, cy, 0.011)
+    b = _puck(world, cx + 0.1, cy, 0.011)
+    world.settle(0.5)
+    monitor = PickMonitor(world, lambda: list(world.objects), finger_links=(), hand_shut=lambda: False)
+    monitor.begin()
+    world.settle(0.2)
+    assert not monitor.end().insecure
+    monitor.begin()
+    pb.resetBasePositionAndOrientation(b.body, [cx + 0.15, cy, 0.011], [0, 0, 0, 1], physicsClientId=world.client)
+    monitor.observe()
+    record = monitor.end()
+    assert record.insecure and record.disturbed[b.index][0] > 0.04
+    assert record.disturbed[a.index][0] < 0.005
