@@ -4,7 +4,8 @@ The depth frame becomes a height map of points in the base frame. The rectangle'
 the top surface under the grasp; its closing axis, intersected with the horizontal plane through that
 point, gives the closing direction and the opening. The points under each finger's footprint give the
 floor the finger must stay above, which sets how deep the hand may go — the same rule the twin's
-label generator uses, so a good rectangle gives a grasp that fits.
+label generator uses, so a good rectangle gives a grasp that fits. The floor also covers the space each
+pad sweeps while closing, so a neighbour reaching in under the target's edge is not pinched as well.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from robot.types import Pose, RGBDFrame
 
 GRASP_DEPTH_M = 0.02  # pads' reference point this far under the top surface when the floor allows
 DEPTH_NOISE_ALLOWANCE_M = 0.002
+FLOOR_RANK = 4  # points (at stride 2) that must rise to a height before it counts as the floor
+SWEEP_MARGIN_M = 0.004  # the object's own side (and its depth edge pixels) lie inside this
 # The rectangle's opening includes 10 mm of clearance per side; a few mm over the hand's 85 mm (pixel
 # rounding, perspective) still closes on the object.
 OPENING_TOLERANCE_M = 0.004
@@ -75,8 +78,13 @@ def grasp_pose_from_rect(
     frame: RGBDFrame,
     cloud: np.ndarray | None = None,
     gripper: GripperGeometry = KG2,
+    shallow: bool = False,
 ) -> GraspPose3D:
-    """The top-down grasp pose for a rectangle, or ok=False with the reason it does not fit."""
+    """The top-down grasp pose for a rectangle, or ok=False with the reason it does not fit.
+
+    shallow: the object rests on another one, whose top may hide right under the object's sides where
+    the depth image cannot see it (a plate on a plate of the same size); the pads then reach only the
+    minimum overlap down the object's side instead of GRASP_DEPTH_M, so they close above what it rests on."""
     k = frame.intrinsics
     if not (0 <= rect.cx < k.width and 0 <= rect.cy < k.height):
         return GraspPose3D(False, f"rectangle centre ({rect.cx:.0f}, {rect.cy:.0f}) is outside the image")
@@ -103,17 +111,24 @@ def grasp_pose_from_rect(
     cloud = points_in_base(frame) if cloud is None else cloud
     side = np.array([-axis[1], axis[0], 0.0])
     floor = -np.inf
+    rel = cloud[:, :2] - top[:2]
+    along, across = rel @ axis[:2], np.abs(rel @ side[:2]) <= gripper.pad_width_m / 2 + 0.002
+    # Under each finger, and in the space its pad sweeps while closing onto the object (from the open
+    # pad's outer face in to a few mm outside the object's side, which lies `clearance` inside the
+    # rectangle's end): a neighbour reaching in there would be pinched too, so the pads stay above it.
+    inner = opening / 2 - gripper.clearance_m + SWEEP_MARGIN_M
+    outer = opening / 2 + gripper.pad_thickness_m + 0.002
     for sign in (-1.0, 1.0):
-        finger = top + sign * axis * (opening / 2 + gripper.pad_thickness_m / 2)
-        rel = cloud[:, :2] - finger[:2]
-        along = np.abs(rel @ axis[:2]) <= gripper.pad_thickness_m / 2 + 0.002
-        across = np.abs(rel @ side[:2]) <= gripper.pad_width_m / 2 + 0.002
-        under = cloud[along & across]
+        d = sign * along
+        under = cloud[(d >= inner) & (d <= outer) & across]
         if under.size:
-            # A high percentile, less the depth noise, so one noisy pixel of the table is no obstacle.
-            floor = max(floor, float(np.percentile(under[:, 2], 90)) - DEPTH_NOISE_ALLOWANCE_M)
+            # The k-th highest point, less the depth noise: a few noisy pixels are no obstacle, but a
+            # neighbour's thin rim (a small share of the region's points) still is.
+            z = np.sort(under[:, 2])
+            floor = max(floor, float(z[-min(FLOOR_RANK, len(z))]) - DEPTH_NOISE_ALLOWANCE_M)
     floor = max(floor, 0.0)  # the table
-    grasp_z = max(top[2] - GRASP_DEPTH_M, floor + gripper.pad_below_ee_m + gripper.min_floor_gap_m)
+    depth = gripper.min_pad_overlap_m - gripper.pad_below_ee_m if shallow else GRASP_DEPTH_M
+    grasp_z = max(top[2] - depth, floor + gripper.pad_below_ee_m + gripper.min_floor_gap_m)
     yaw = float(np.arctan2(axis[1], axis[0]))
     center = (float(top[0]), float(top[1]), float(grasp_z))
     if grasp_z > top[2] + gripper.pad_below_ee_m - gripper.min_pad_overlap_m:

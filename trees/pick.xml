@@ -30,9 +30,12 @@
     <Action ID="ComputeGraspPose">
       <input_port name="grasp" type="GraspRect">the chosen rectangle</input_port>
       <input_port name="frame" type="RGBDFrame">the frame with the depth image</input_port>
+      <input_port name="graph" type="StackGraph" default="{graph}">detections and relations (optional)</input_port>
+      <input_port name="target" type="int" default="{target}">index of the target object (optional)</input_port>
+      <input_port name="support_threshold" type="float" default="0.5">P(target rests on j) above this: grasp shallow, so the pads close above what it rests on</input_port>
       <output_port name="grasp_pose" type="Pose">end-effector pose at the grasp</output_port>
       <output_port name="opening" type="float" default="{opening}">finger opening for the approach (m)</output_port>
-      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them. FAILURE when the grasp does not fit.</description>
+      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target rests on another object). FAILURE when the grasp does not fit.</description>
     </Action>
     <Action ID="DetectGrasps">
       <input_port name="frame" type="RGBDFrame">the frame to detect grasps in</input_port>

@@ -1,4 +1,4 @@
-"""`executive bench dataset|planning|latency|unstack|logging`: speed and accuracy, as JSON."""
+"""`executive bench dataset|planning|latency|scaling|unstack|logging`: speed and accuracy, as JSON."""
 
 from executive.commands._dispatch import register_group
 
@@ -6,6 +6,7 @@ BENCHMARKS = {
     "dataset": "executive.bench.dataset",
     "planning": "executive.bench.planning",
     "latency": "executive.bench.latency",
+    "scaling": "executive.bench.scaling",
     "unstack": "executive.bench.unstack",
     "logging": "executive.bench.logging_overhead",
 }

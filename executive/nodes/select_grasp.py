@@ -64,17 +64,34 @@ class ComputeGraspPose(Node):
     ID = "ComputeGraspPose"
     DESCRIPTION = (
         "Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening "
-        "and a depth that keeps the fingers above whatever lies under them. FAILURE when the grasp does not fit."
+        "and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target "
+        "rests on another object). FAILURE when the grasp does not fit."
     )
     PORTS = (
         InputPort("grasp", GraspRect, description="the chosen rectangle"),
         InputPort("frame", RGBDFrame, description="the frame with the depth image"),
+        InputPort("graph", StackGraph, default="{graph}", description="detections and relations (optional)"),
+        InputPort("target", int, default="{target}", description="index of the target object (optional)"),
+        InputPort(
+            "support_threshold",
+            float,
+            default=0.5,
+            description="P(target rests on j) above this: grasp shallow, so the pads close above what it rests on",
+        ),
         OutputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
         OutputPort("opening", float, description="finger opening for the approach (m)", default="{opening}"),
     )
 
+    def _rests_on_something(self) -> bool:
+        if not (self.has_input("graph") and self.has_input("target")):
+            return False
+        graph, target = self.get_input("graph"), self.get_input("target")
+        row = graph.adjacency[target] if 0 <= target < len(graph.detections) else []
+        return any(p > self.get_input("support_threshold") for j, p in enumerate(row) if j != target)
+
     def update(self) -> Status:
-        g = grasp_pose_from_rect(self.get_input("grasp"), self.get_input("frame"))
+        shallow = self._rests_on_something()
+        g = grasp_pose_from_rect(self.get_input("grasp"), self.get_input("frame"), shallow=shallow)
         if not g.ok:
             self.feedback_message = g.reason
             return Status.FAILURE
@@ -82,5 +99,6 @@ class ComputeGraspPose(Node):
         self.set_output("opening", g.opening_m)
         self.feedback_message = (
             f"grasp at ({g.center[0]:.3f}, {g.center[1]:.3f}, {g.center[2]:.3f}) yaw {g.yaw_rad:.2f}"
+            + (" (shallow: the target rests on another object)" if shallow else "")
         )
         return Status.SUCCESS

@@ -232,3 +232,36 @@ def test_verify_removed_and_pile_cleared():
 def _tick(node) -> Status:
     node.tick_once()
     return node.status
+
+
+def _pose_for(boxes, target_box, ctx, **extra):
+    frame = frame_with_boxes(boxes)
+    x1, y1, x2, y2 = pixel_box(*target_box)
+    px_per_m = 600.0 / (0.8 - target_box[4])
+    rect = GraspRect((x1 + x2) / 2, (y1 + y2) / 2, 12, (2 * target_box[2] + 0.02) * px_per_m, 0.0)
+    attrs = {"grasp": "{grasp}", "frame": "{frame}", "grasp_pose": "{pose}"}
+    node, bb = _node(ComputeGraspPose, attrs, ctx, grasp=rect, frame=frame, **extra)
+    return _tick(node), bb.root.get("pose", None), node
+
+
+def test_compute_grasp_pose_keeps_the_pads_above_a_neighbour_in_their_closing_sweep():
+    # A 60 mm box on a 30 mm box that sticks out 7 mm on each side across the closing axis: outside
+    # the open fingers' footprints, but inside the space the pads sweep while closing.
+    target, lower = (0.10, -0.45, 0.02, 0.02, 0.06), (0.10, -0.45, 0.027, 0.05, 0.03)
+    status, pose, _ = _pose_for([lower, target], target, context())
+    assert status == Status.SUCCESS
+    pad_bottom = pose.position[2] - 0.012
+    assert pad_bottom >= 0.03, f"the pads reach {pad_bottom:.3f} m, into the box under the target (top 0.03 m)"
+
+
+def test_compute_grasp_pose_grasps_shallow_when_the_target_rests_on_something():
+    target = (0.10, -0.45, 0.02, 0.02, 0.06)
+    ctx = context()
+    status, deep, _ = _pose_for([target], target, ctx)
+    assert status == Status.SUCCESS and deep.position[2] == pytest.approx(0.06 - 0.02, abs=0.002)
+    graph = StackGraph([Detection(pixel_box(*target), "box", 1.0, 0), Detection((0, 0, 5, 5), "box", 1.0, 1)],
+                       np.array([[0.0, 0.9], [0.0, 0.0]]))
+    status, shallow, node = _pose_for([target], target, ctx, graph=graph, target=0)
+    assert status == Status.SUCCESS and "shallow" in node.feedback_message
+    # The pads overlap the object's side by the minimum only (15 mm), so they stay clear of its support.
+    assert shallow.position[2] - 0.012 == pytest.approx(0.06 - 0.015, abs=0.002)
