@@ -29,6 +29,7 @@ from twin.objects import MAX_GRASP_WIDTH_M, Shape
 RAY_TOP_Z = 1.0
 GRASP_DEPTH_M = 0.02  # how far below the top surface the pad centres go, when the floor allows
 MAX_GRASPS_PER_OBJECT = 8
+OFFSET_STEP_M = 0.015  # spacing of candidate grasps along an object
 ROWS = 9  # heights of horizontal rays through the pads' band (≈ 4 mm apart)
 
 
@@ -126,7 +127,9 @@ def grasps_for_object(
     for center, u, offset_range in candidate_axes(shape, position, quat, aabb_center):
         bound = _section(half, rot, u)  # the bounding box's width along u: an upper bound of the section
         v = np.array([-u[1], u[0], 0.0])
-        offsets = [0.0] if offset_range < 0.004 else [-offset_range, 0.0, offset_range]
+        # Along a long object, a grasp every OFFSET_STEP_M: a neighbour leaning on one end leaves the rest free.
+        steps = int(np.ceil(offset_range / OFFSET_STEP_M)) if offset_range >= 0.004 else 0
+        offsets = np.linspace(-offset_range, offset_range, 2 * steps + 1) if steps else [0.0]
         for off in offsets:
             c = center + v * off
             hit_body, top_z = _ray_hits(client, np.array([[c[0], c[1], RAY_TOP_Z]]), np.array([[c[0], c[1], -0.1]]))[0]
