@@ -11,8 +11,8 @@ built and one frame captured. On that frame we time, --frames times each:
     (ground truth stands in for a network that is not included).
 
 Then one logged oracle episode on the same pile (at most --max-ticks ticks) gives, over the ticks that
-did not perceive (rendering is `bench latency`'s business): tick_ms (one tree tick, physics included),
-mcap_write_ms (writing that tick to the log) and tick_plus_log_ms.
+did not perceive (rendering is `bench latency`'s business): tick_ms (one tree tick; the physics steps
+between ticks are not in it), mcap_write_ms (writing that tick to the log) and tick_plus_log_ms.
 
 Objects can fall off while a pile is built, so a pile may hold fewer objects than requested: results
 are grouped by the objects actually in the pile ("objects"), and each group lists the sizes that were
