@@ -8,12 +8,11 @@ tick (one tree tick without perception), mcap_write (logging one tick).
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import numpy as np
 
-from executive.bench.stats import summary_ms
+from executive.bench.stats import summary_ms, time_ms
 from executive.commands.options import positive
 
 TREES = Path(__file__).resolve().parents[2] / "trees"
@@ -25,15 +24,6 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=3_100_000)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
-
-
-def _time(fn, n: int) -> list[float]:
-    out = []
-    for _ in range(n):
-        t = time.perf_counter()
-        fn()
-        out.append((time.perf_counter() - t) * 1e3)
-    return out
 
 
 def measure(frames: int = 30, seed: int = 3_100_000) -> dict:
@@ -50,7 +40,7 @@ def measure(frames: int = 30, seed: int = 3_100_000) -> dict:
     episode = TwinEpisode(seed, objects=(4, 4))
     try:
         frame = episode.backend.camera.capture()
-        result["perceive_ms"] = summary_ms(_time(episode.backend.camera.capture, frames))
+        result["perceive_ms"] = summary_ms(time_ms(episode.backend.camera.capture, frames))
         graph, _ = episode.ground_truth_stack(episode.backend.camera.last_segmentation)
         grasps = episode.ground_truth_grasps()
     finally:
@@ -63,7 +53,7 @@ def measure(frames: int = 30, seed: int = 3_100_000) -> dict:
         if path.is_file():
             model = load(path)
             model.predict(frame.color)  # warm-up
-            result[key] = summary_ms(_time(lambda m=model: m.predict(frame.color), frames))
+            result[key] = summary_ms(time_ms(lambda m=model: m.predict(frame.color), frames))
         else:
             result[key] = None
 
@@ -74,13 +64,13 @@ def measure(frames: int = 30, seed: int = 3_100_000) -> dict:
             if g.grasp is not None:
                 grasp_pose_from_rect(grasps[g.grasp], frame)
 
-    result["reasoning_ms"] = summary_ms(_time(reason, frames))
+    result["reasoning_ms"] = summary_ms(time_ms(reason, frames))
     kin, limits = Kinematics.from_urdf(), load_limits()
     rng = np.random.default_rng(seed)
     targets = [kin.fk(kin.random_configuration(rng)) for _ in range(100)]
-    result["ik_ms"] = summary_ms([_time(lambda t=t: kin.ik(t, OBSERVE_Q), 1)[0] for t in targets])
+    result["ik_ms"] = summary_ms([time_ms(lambda t=t: kin.ik(t, OBSERVE_Q), 1)[0] for t in targets])
     goals = [kin.random_configuration(rng) for _ in range(100)]
-    result["ruckig_ms"] = summary_ms([_time(lambda g=g: plan_segment(OBSERVE_Q, g, limits), 1)[0] for g in goals])
+    result["ruckig_ms"] = summary_ms([time_ms(lambda g=g: plan_segment(OBSERVE_Q, g, limits), 1)[0] for g in goals])
     # One logged oracle run for the tree tick and the log write per tick (ticks that perceived excluded).
     import tempfile
 

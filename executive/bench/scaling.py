@@ -25,14 +25,12 @@ import argparse
 import json
 import sys
 import tempfile
-import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
 
-from executive.bench.stats import summary_ms
+from executive.bench.stats import summary_ms, time_ms
 from executive.commands.options import parse_range, positive, writable_dir
 from executive.errors import UsageError
 
@@ -57,15 +55,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--out", default=None, help="directory for scaling.json and scaling.png")
     p.set_defaults(func=run)
-
-
-def _time(fn: Callable[[], Any], n: int) -> list[float]:
-    out = []
-    for _ in range(n):
-        t = time.perf_counter()
-        fn()
-        out.append((time.perf_counter() - t) * 1e3)
-    return out
 
 
 def _reason(graph, grasps: list, frame) -> None:
@@ -120,8 +109,8 @@ def _measure_pile(seed: int, n: int, frames: int, max_ticks: int, nets: dict[str
     _reason(graph, grasps, frame)
     if warm_up:
         decide()
-    reasoning = _time(lambda: _reason(graph, grasps, frame), frames)
-    decision = _time(decide, frames)
+    reasoning = time_ms(lambda: _reason(graph, grasps, frame), frames)
+    decision = time_ms(decide, frames)
     with tempfile.TemporaryDirectory() as tmp:
         summary, timings = run_twin_episode(
             TREES / "unstack_oracle.xml",

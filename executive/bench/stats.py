@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
+
 import numpy as np
 
 
@@ -16,3 +19,13 @@ def summary_ms(values: list[float]) -> dict[str, float] | None:
         "p99": round(float(np.percentile(a, 99)), 3),
         "n": int(a.size),
     }
+
+
+def time_ms(fn: Callable[[], object], n: int) -> list[float]:
+    """Wall milliseconds of n calls of fn, one value per call."""
+    out = []
+    for _ in range(n):
+        t = time.perf_counter()
+        fn()
+        out.append((time.perf_counter() - t) * 1e3)
+    return out
