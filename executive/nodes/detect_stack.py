@@ -52,11 +52,9 @@ class DetectStack(Node):
             graph, _ = self.context.ground_truth.ground_truth_stack(self.context.segmentation())
         else:
             model = self.context.models.grrn(weights_path(self.get_input("weights")))
-            graph = model.predict(frame.color)
-            keep = [d for d in graph.detections if d.score >= self.get_input("score_threshold")]
-            if len(keep) != len(graph.detections):
-                idx = [graph.detections.index(d) for d in keep]
-                graph = StackGraph(keep, graph.adjacency[idx][:, idx])
+            # The port's threshold goes to the network: filtering its output afterwards could only
+            # raise the detector's own threshold (0.5), never lower it.
+            graph = model.predict(frame.color, score_threshold=self.get_input("score_threshold"))
         graph = renumbered(graph)
         self.set_output("graph", graph)
         self.context.events.emit("stack", graph=graph, node=self.name)

@@ -47,8 +47,10 @@ class GrrnDetector:
             raise ValueError(f"GrRN input: expected dtype uint8, got {rgb.dtype}")
 
     @torch.inference_mode()
-    def predict(self, rgb: np.ndarray) -> StackGraph:
+    def predict(self, rgb: np.ndarray, score_threshold: float | None = None) -> StackGraph:
+        """Detections scoring ≥ score_threshold (the detector's own when None), with their adjacency."""
         self._check(rgb)
+        threshold = self.score_threshold if score_threshold is None else float(score_threshold)
         h0, w0 = rgb.shape[:2]
         cfg = self.cfg
         image = to_tensor(resize_rgb(rgb, cfg.input_width, cfg.input_height).astype(np.float32) / 255.0)[None]
@@ -59,7 +61,7 @@ class GrrnDetector:
         else:
             probs = logits.softmax(-1)[:, :-1]  # drop "no object"
         scores, labels = probs.max(-1)
-        keep = torch.nonzero(scores >= self.score_threshold).flatten()
+        keep = torch.nonzero(scores >= threshold).flatten()
         keep = keep[torch.argsort(scores[keep], descending=True)]
         scale = torch.tensor([w0, h0, w0, h0], dtype=torch.float32)
         boxes = box_cxcywh_to_xyxy(out["pred_boxes"][0][keep]) * scale
