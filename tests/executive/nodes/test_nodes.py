@@ -265,3 +265,33 @@ def test_compute_grasp_pose_grasps_shallow_when_the_target_rests_on_something():
     assert status == Status.SUCCESS and "shallow" in node.feedback_message
     # The pads overlap the object's side by the minimum only (15 mm), so they stay clear of its support.
     assert shallow.position[2] - 0.012 == pytest.approx(0.06 - 0.015, abs=0.002)
+
+
+class _ScoredGrrn:
+    """Stands in for GrRN: three detections scoring 0.9, 0.4 and 0.2; honours the threshold it is given."""
+
+    def __init__(self) -> None:
+        self.thresholds: list[float | None] = []
+
+    def predict(self, rgb, score_threshold=None):
+        self.thresholds.append(score_threshold)
+        t = 0.5 if score_threshold is None else score_threshold
+        scores = (0.9, 0.4, 0.2)
+        dets = [Detection(pixel_box(*b), "box", s, k) for k, (b, s) in enumerate(zip(BOXES, scores, strict=True))]
+        keep = [k for k, d in enumerate(dets) if d.score >= t]
+        return StackGraph([dets[k] for k in keep], np.zeros((len(keep), len(keep))))
+
+
+def test_detect_stack_passes_its_score_threshold_to_the_network():
+    from executive.nodes.detect_stack import DetectStack, weights_path
+
+    ctx = context()
+    fake = _ScoredGrrn()
+    ctx.models._models[("GrRN", str(weights_path("grrn-twin-small.safetensors")))] = fake
+    node, bb = _node(
+        DetectStack, {"frame": "{frame}", "graph": "{graph}", "score_threshold": "0.3"}, ctx,
+        frame=frame_with_boxes(BOXES),
+    )
+    assert _tick(node) == Status.SUCCESS
+    assert fake.thresholds == [0.3]
+    assert [d.score for d in bb.root.get("graph").detections] == [0.9, 0.4]  # 0.4 survives a 0.3 threshold
