@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as pb
 
+from robot.gripper_geometry import KG2
 from robot.interfaces import Backend
 from robot.kinematics import HOME_Q, OBSERVE_Q  # noqa: F401 - re-exported for the twin's users
 from robot.types import JointState, RGBDFrame, Trajectory
@@ -24,7 +25,6 @@ ARM_JOINTS = [f"j2n6s200_joint_{k}" for k in range(1, 7)]
 FINGER_JOINTS = ["j2n6s200_joint_finger_1", "j2n6s200_joint_finger_2"]
 EE_LINK = "j2n6s200_end_effector"
 FINGER_CLOSED_M = 0.0425
-MAX_OPENING_M = 2 * FINGER_CLOSED_M  # pad gap with both fingers open
 FINGER_SPEED_M_S = 0.05
 STALL_SPEED_M_S = 1e-3  # a closing finger slower than this has met the object
 FINGER_LATCH_SQUEEZE_M = 0.003  # a stalled finger's frozen command lies this far inside the object
@@ -197,8 +197,8 @@ class TwinGripper:
 
     def open(self, width_m: float | None = None) -> None:
         """Open fully, or to a gap of width_m between the pads (the pre-shape before an approach)."""
-        gap = MAX_OPENING_M if width_m is None else float(np.clip(width_m, 0.0, MAX_OPENING_M))
-        self._target, self._force, self._closing = (MAX_OPENING_M - gap) / 2, 20.0, False
+        gap = KG2.max_opening_m if width_m is None else float(np.clip(width_m, 0.0, KG2.max_opening_m))
+        self._target, self._force, self._closing = (KG2.max_opening_m - gap) / 2, 20.0, False
         self._latched = [None, None]
 
     def close(self, force_limit_n: float) -> None:
