@@ -35,6 +35,7 @@ class TrainArgs:
     workers: int = 0
     checkpoint_dir: str = ""
     resume: bool = False
+    init: str = ""  # start from these weights (a fine-tune); their config (anchors included) is kept
     anchors: str = "auto"  # "auto" (fit to the data) or "yolov5"
     augment: bool = True
     box_weight: float = 0.05
@@ -62,6 +63,8 @@ class TrainArgs:
             raise ValueError("--workers, --max-steps and --warmup-epochs must not be negative")
         if self.anchors not in ("auto", "yolov5"):
             raise ValueError(f"--anchors: expected auto or yolov5, got {self.anchors!r}")
+        if self.init and not self.init.endswith(".safetensors"):
+            raise ValueError(f"--init: expected a FILE.safetensors path, got {self.init!r}")
         if not self.out.endswith(".safetensors"):
             raise ValueError(f"--out: expected a FILE.safetensors path, got {self.out!r}")
 
@@ -88,6 +91,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=int, default=d.workers, help="data-loading processes (default 0)")
     parser.add_argument("--checkpoint-dir", default="", help="default checkpoints/csl-yolo/<out stem>")
     parser.add_argument("--resume", action="store_true", help="continue from the last checkpoint if there is one")
+    parser.add_argument("--init", default="", metavar="FILE.safetensors",
+                        help="start from these weights (fine-tune, e.g. on relabelled data); ignored when resuming")
     parser.add_argument("--anchors", default=d.anchors, help="auto (k-means on the data) | yolov5")
     parser.add_argument("--no-augment", dest="augment", action="store_false")
     parser.add_argument("--box-weight", type=float, default=d.box_weight, help="λ_bbox of eq. 11")

@@ -34,7 +34,7 @@ from perception.csl_yolo.data import Augment, GraspDataset, collate
 from perception.csl_yolo.loss import CslYoloLoss, LossWeights
 from perception.csl_yolo.model import CslYolo, CslYoloConfig
 from perception.csl_yolo.options import TrainArgs, add_arguments, args_from_namespace
-from perception.csl_yolo.weights import checkpoint_config, load_checkpoint, save_checkpoint, save_weights
+from perception.csl_yolo.weights import checkpoint_config, load_checkpoint, load_weights, save_checkpoint, save_weights
 
 
 class ModelEMA:
@@ -100,14 +100,21 @@ def _distributed() -> tuple[int, int]:
     return (dist.get_rank(), dist.get_world_size()) if world > 1 else (0, 1)
 
 
+def _same_model(args: TrainArgs, config: CslYoloConfig, what: str) -> CslYoloConfig:
+    mine = {"size": args.size, "img_size": args.img, "radius": float(args.radius), "window": args.window}
+    theirs = {k: config.to_dict()[k] for k in mine}
+    if mine != theirs:
+        raise ValueError(f"{what} was trained with {theirs}, this run asks for {mine}")
+    return config
+
+
 def _model_config(args: TrainArgs, dataset: GraspDataset, ckpt: Path, log) -> CslYoloConfig:
     if args.resume and ckpt.is_file():
-        config = checkpoint_config(ckpt)
-        mine = {"size": args.size, "img_size": args.img, "radius": float(args.radius), "window": args.window}
-        theirs = {k: config.to_dict()[k] for k in mine}
-        if mine != theirs:
-            raise ValueError(f"--resume: checkpoint {ckpt} was trained with {theirs}, this run asks for {mine}")
-        return config
+        return _same_model(args, checkpoint_config(ckpt), f"--resume: checkpoint {ckpt}")
+    if args.init:
+        # The anchors stay those the initial weights were trained with: refitting them would
+        # re-scale every anchor's learned box regression.
+        return _same_model(args, load_weights(args.init)[0].config, f"--init: {args.init}")
     config = CslYoloConfig(size=args.size, img_size=args.img, radius=float(args.radius), window=args.window)
     if args.anchors == "auto":
         wh = dataset.rectangle_sizes()
@@ -141,8 +148,14 @@ def train(args: TrainArgs) -> dict:
         start_epoch, step, history = state["epoch"], state["step"], state.get("history", [])
         ema.updates = state["ema_updates"]
         log(f"resumed from {ckpt}: {start_epoch} epochs, {step} steps done")
-    elif args.resume:
-        log(f"--resume: no checkpoint at {ckpt} yet, starting fresh")
+    else:
+        if args.resume:
+            log(f"--resume: no checkpoint at {ckpt} yet, starting fresh")
+        if args.init:
+            initial = load_weights(args.init)[0].state_dict()
+            model.load_state_dict(initial)
+            ema.ema.load_state_dict(initial)
+            log(f"--init: starting from {args.init}")
     net: nn.Module = nn.parallel.DistributedDataParallel(model) if world > 1 else model
     loss_fn = CslYoloLoss(model.detect.anchors, model.detect.strides, args.img, args.radius, args.window,
                           LossWeights(box=args.box_weight, obj=args.obj_weight, angle=args.angle_weight))

@@ -69,3 +69,23 @@ def test_epoch_batches_split_evenly_across_processes():
     flat = sum(r0, []) + sum(r1, [])
     assert len(set(flat)) == 8
     assert _epoch_batches(9, 2, 3, 0, 0, 2) == r0 and _epoch_batches(9, 2, 4, 0, 0, 2) != r0
+
+
+def test_init_starts_from_given_weights_and_keeps_their_anchors(data, tmp_path):
+    trained = train(_args(data, tmp_path / "a.safetensors", tmp_path / "ca", epochs=4))
+    init = str(tmp_path / "a.safetensors")
+    tuned = train(_args(data, tmp_path / "b.safetensors", tmp_path / "cb", epochs=1, init=init))
+    _, card_a = load_weights(tmp_path / "a.safetensors")
+    _, card_b = load_weights(tmp_path / "b.safetensors")
+    # a fresh run's first epoch is the trained run's first epoch; the fine-tune starts well below it
+    assert tuned["final"]["loss"] < card_a["training"]["history"][0]["loss"]
+    assert trained["final"]["loss"] <= card_a["training"]["history"][0]["loss"]
+    assert card_b["config"]["anchors"] == card_a["config"]["anchors"]
+    assert card_b["training"]["args"]["init"] == init
+
+
+def test_init_refuses_weights_of_a_different_model(data, tmp_path):
+    train(_args(data, tmp_path / "a.safetensors", tmp_path / "ca", epochs=1))
+    with pytest.raises(ValueError, match="--init: .*a.safetensors was trained with"):
+        init = str(tmp_path / "a.safetensors")
+        train(_args(data, tmp_path / "b.safetensors", tmp_path / "cb", radius=4.0, init=init))
