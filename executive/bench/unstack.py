@@ -3,6 +3,10 @@
 Scene seeds start at 3,000,000 by default, far from the dataset seeds (train 0…, iw-test 1,000,000…,
 ow-test 2,000,000…), so no benchmark pile was ever seen in training. An insecure pick is one during
 which another object moves more than 2 cm or tips over by more than 20°.
+
+Before each episode the pile is also searched for a secure removal order (`twin.disassembly`): some
+dropped piles hold an object in a pose only the load on it keeps, and every clearing of those
+disturbs something. Their picks are reported apart, so a tree's avoidable insecure picks show.
 """
 
 from __future__ import annotations
@@ -36,11 +40,12 @@ def register(subparsers) -> None:
 def _episode(job: tuple) -> dict:
     tree, seed, objects, log_dir, max_ticks = job
     from executive.twin_run import run_twin_episode
+    from twin.disassembly import secure_removal_order
 
     log = Path(log_dir) / f"{Path(tree).stem}-{seed}.mcap" if log_dir else None
     s = run_twin_episode(Path(tree), seed, objects, log_path=log, write_log=log is not None, max_ticks=max_ticks)
     d = asdict(s)
-    d.update(tree=tree, seed=seed)
+    d.update(tree=tree, seed=seed, secure_order_exists=secure_removal_order(seed, objects).exists)
     return d
 
 
@@ -61,6 +66,11 @@ def aggregate(records: list[dict]) -> dict:
         "failed_grasps": sum(r["failed_grasps"] for r in records),
         "retries": sum(r["retries"] for r in records),
         "ticks": sum(r["ticks"] for r in records),
+        # piles no robot can clear without disturbing something (no secure removal order exists)
+        "piles_without_secure_order": sum(not r["secure_order_exists"] for r in records),
+        "insecure_picks_on_piles_with_secure_order": sum(
+            r["insecure_picks"] for r in records if r["secure_order_exists"]
+        ),
     }
 
 
@@ -106,7 +116,9 @@ def run(args) -> int:
     else:
         for t, a in result["trees"].items():
             print(
-                f"{t}: cleared {a['cleared_rate']:.0%}, insecure picks {a['insecure_pick_rate']:.1%}, "
+                f"{t}: cleared {a['cleared_rate']:.0%}, insecure picks {a['insecure_pick_rate']:.1%} "
+                f"({a['insecure_picks_on_piles_with_secure_order']} on piles with a secure order; "
+                f"{a['piles_without_secure_order']} piles have none), "
                 f"failed grasps {a['failed_grasp_rate']:.1%}, {a['wall_s_per_object'] or 0:.1f} wall s/object"
             )
     return 0

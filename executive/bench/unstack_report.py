@@ -8,14 +8,15 @@ from pathlib import Path
 
 def markdown_table(result: dict) -> str:
     rows = [
-        "| tree | episodes | cleared | objects removed | insecure picks | failed grasps | retries | ticks "
-        "| sim s / object | wall s / object |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| tree | episodes | cleared | objects removed | insecure picks | of them on piles with a secure order "
+        "| failed grasps | retries | ticks | sim s / object | wall s / object |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for tree, a in result["trees"].items():
         rows.append(
             f"| `{Path(tree).name}` | {a['episodes']} | {a['cleared_rate']:.0%} | {a['removed']}/{a['objects']} | "
             f"{a['insecure_picks']}/{a['picks']} ({a['insecure_pick_rate']:.1%}) | "
+            f"{a['insecure_picks_on_piles_with_secure_order']} ({a['piles_without_secure_order']} piles have none) | "
             f"{a['failed_grasps']}/{a['picks']} ({a['failed_grasp_rate']:.1%}) | {a['retries']} | {a['ticks']} | "
             f"{(a['sim_s_per_object'] or 0):.1f} | {(a['wall_s_per_object'] or 0):.1f} |"
         )

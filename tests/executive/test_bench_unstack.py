@@ -1,0 +1,51 @@
+"""`executive bench unstack`: the 2-scene smoke run through the CLI (JSON, records, table, plot, logs)
+and its option checks. The long benchmark (100 piles) is run by hand; the README gives its command."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from executive.cli import main
+
+ORACLE = "trees/unstack_oracle.xml"
+
+
+def test_two_scene_smoke_run(tmp_path, capsys):
+    out = tmp_path / "out"
+    rc = main(["bench", "unstack", "--scenes", "2", "--trees", ORACLE, "--objects", "2:2", "--json", "--out", str(out)])
+    assert rc == 0
+    result = json.loads(capsys.readouterr().out)
+    a = result["trees"][ORACLE]
+    assert a["episodes"] == 2 and a["objects"] == 4
+    for key in ("cleared_rate", "insecure_pick_rate", "failed_grasp_rate"):
+        assert 0.0 <= a[key] <= 1.0
+    assert a["picks"] >= a["removed"] > 0 and a["wall_s_per_object"] > 0
+    assert 0 <= a["insecure_picks_on_piles_with_secure_order"] <= a["insecure_picks"]
+    records = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert [r["seed"] for r in records] == [3_000_000, 3_000_001]
+    assert all(isinstance(r["secure_order_exists"], bool) for r in records)
+    assert a["piles_without_secure_order"] == sum(not r["secure_order_exists"] for r in records)
+    assert sorted(p.name for p in (out / "logs").iterdir()) == [
+        "unstack_oracle-3000000.mcap", "unstack_oracle-3000001.mcap"]
+    assert "unstack_oracle.xml" in (out / "results.md").read_text()
+    assert (out / "unstack.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--scenes", "0"], "--scenes"),
+        (["--objects", "3:12"], "--objects"),
+        (["--objects", "5:3"], "--objects"),
+        (["--trees", "trees/no_such_tree.xml"], "no_such_tree.xml"),
+    ],
+)
+def test_bad_options_exit_2_naming_the_option(argv, message, capsys):
+    base = {"--scenes": "1", "--trees": ORACLE}
+    for flag, value in zip(argv[::2], argv[1::2], strict=True):
+        base[flag] = value
+    rc = main(["bench", "unstack", *[x for kv in base.items() for x in kv]])
+    assert rc == 2
+    assert message in capsys.readouterr().err
