@@ -8,7 +8,10 @@ angle around a standing can or a ball, across a lying cylinder). A candidate is 
   (neighbours, the table, a wider part of the object itself: rays from above find that floor) while the
   pads still overlap the object below its top;
 - the pads also stay above any other object that reaches into the space they sweep while closing
-  (horizontal rays find it: a wider plate under a plate), so a grasp never pinches two objects.
+  (horizontal rays find it: a wider plate under a plate), so a grasp never pinches two objects;
+- the faces the vertical pads close on are near vertical (`contact_tilt_rad`): a book leaning at 35°
+  pinched across its tilt is squeezed on two edges at different heights, turns in the hand and slips
+  out onto the pile below.
 The hand approaches pre-shaped to the rectangle's opening, which is what the footprints assume.
 The kept grasp is projected into the image as a grasp-side rectangle (x, y, h, w, θ) whose w is the
 opening before closing and h the pad width. `GraspCandidate` keeps the 3-D grasp for the oracle.
@@ -31,6 +34,7 @@ GRASP_DEPTH_M = 0.02  # how far below the top surface the pad centres go, when t
 MAX_GRASPS_PER_OBJECT = 8
 OFFSET_STEP_M = 0.015  # spacing of candidate grasps along an object
 ROWS = 9  # heights of horizontal rays through the pads' band (≈ 4 mm apart)
+MAX_CONTACT_TILT_RAD = np.deg2rad(20.0)  # how far a gripped face may lean from vertical
 
 
 @dataclass(frozen=True)
@@ -55,6 +59,26 @@ def _horizontal(v: np.ndarray) -> np.ndarray | None:
 def _section(half: np.ndarray, rot: np.ndarray, u: np.ndarray) -> float:
     """Width of the oriented box along direction u (support width)."""
     return float(2 * np.sum(half * np.abs(rot.T @ u)))
+
+
+def contact_tilt_rad(shape: Shape, rot: np.ndarray, u: np.ndarray) -> float:
+    """How far from vertical the object's surface is where pads closing along u touch it: the angle
+    between the surface normal there and the horizontal. A box is touched on the face whose normal is
+    its body axis nearest u; a cylinder (can, cup, mug, plate) on its side wall, whose normal is u
+    without its component along the cylinder's axis. A ball and an irregular mesh count as vertical
+    (a ball is gripped about its equator; a mesh has no face to speak of)."""
+    if shape.kind == "box":
+        k = int(np.argmax(np.abs(rot.T @ u)))
+        n = rot[:, k]
+    elif shape.kind in ("cylinder", "cup", "mug"):
+        a = rot[:, 2]
+        n = u - (u @ a) * a
+        if np.linalg.norm(n) < 1e-9:  # closing along the axis: on the flat ends
+            n = a
+    else:
+        return 0.0
+    n = n / np.linalg.norm(n)
+    return float(np.arcsin(min(1.0, abs(n[2]))))
 
 
 def candidate_axes(
@@ -125,6 +149,8 @@ def grasps_for_object(
     lo, hi = pb.getAABB(body, physicsClientId=client)
     aabb_center = (np.asarray(lo) + np.asarray(hi)) / 2
     for center, u, offset_range in candidate_axes(shape, position, quat, aabb_center):
+        if contact_tilt_rad(shape, rot, u) > MAX_CONTACT_TILT_RAD:
+            continue
         bound = _section(half, rot, u)  # the bounding box's width along u: an upper bound of the section
         v = np.array([-u[1], u[0], 0.0])
         # Along a long object, a grasp every OFFSET_STEP_M: a neighbour leaning on one end leaves the rest free.

@@ -5,9 +5,10 @@ import pybullet as pb
 import pytest
 
 from robot.gripper_geometry import KG2
+from twin import grasps as grasps_module
 from twin.camera import CameraModel
-from twin.episode import PickMonitor
-from twin.grasps import grasps_for_object
+from twin.episode import PickMonitor, TwinEpisode
+from twin.grasps import contact_tilt_rad, grasps_for_object
 from twin.objects import ObjectSpec, Shape
 from twin.world import PILE_CENTER, World
 
@@ -74,3 +75,23 @@ def test_a_neighbour_pushed_during_a_pick_makes_it_insecure(world):
     record = monitor.end()
     assert record.insecure and record.disturbed[b.index][0] > 0.04
     assert record.disturbed[a.index][0] < 0.005
+
+
+def test_no_grasp_closes_across_a_steep_lean(monkeypatch):
+    # Pile 3,300,016: a book leans 36° across two mugs. Pads closing across its lean squeeze two edges at
+    # different heights; in the oracle's run it turned in the hand and fell back onto the mugs.
+    episode = TwinEpisode(3_300_016, objects=(3, 6))
+    try:
+        book = next(o for o in episode.world.objects if o.spec.category == "book")
+
+        def grasps():
+            return grasps_for_object(episode.world.client, book.body, book.spec.shape,
+                                     episode.backend.camera.model, episode.world.table, np.random.default_rng(0))
+
+        assert grasps() == []
+        monkeypatch.setattr(grasps_module, "MAX_CONTACT_TILT_RAD", np.deg2rad(90.0))
+        leaning = grasps()  # without the rule: grasps whose pads meet faces leaning > 30°
+        rot = np.asarray(pb.getMatrixFromQuaternion(episode.world.pose(book.body)[1])).reshape(3, 3)
+        assert leaning and all(contact_tilt_rad(book.spec.shape, rot, g.closing_axis) > np.deg2rad(30) for g in leaning)
+    finally:
+        episode.close()
