@@ -86,6 +86,7 @@ def _take_away_is_secure(world: World, obj: WorldObject, rest: list[WorldObject]
     kw = {"physicsClientId": world.client}
     pb.resetBasePositionAndOrientation(obj.body, AWAY.tolist(), [0, 0, 0, 1], **kw)
     pb.changeDynamics(obj.body, -1, mass=0.0, **kw)  # parked: it must not fall for ever
+    world.wake(rest)  # they lost a neighbour without a contact telling them
     steps = int(round(SETTLE_S / DT))
     for _ in range(0, steps, 12):
         world.step(12)

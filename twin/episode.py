@@ -132,6 +132,7 @@ class TwinEpisode:
         self.pile = build_pile(self.world, seed, PileConfig(objects=objects, split=split), textures, base_camera)
         self.backend.camera.model = self.pile.appearance.camera
         self.backend.camera.lighting = self.pile.appearance.lighting
+        self.world.let_resting_objects_sleep()  # no solver drift while the robot works elsewhere
         self.backend.clock.advance(0.25)
         self.initial_objects = len(self.world.objects)
         gripper = self.backend.gripper

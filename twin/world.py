@@ -149,6 +149,22 @@ class World:
                 break
         return self.time - start
 
+    def let_resting_objects_sleep(self) -> None:
+        """Let Bullet deactivate objects at rest until something touches them or moves beside them.
+
+        PyBullet's friction drifts: a book leaning on a can at rest creeps a quarter of a degree per
+        second and topples 20 s later with nothing touching it, where static friction would hold it.
+        A sleeping body does not drift; a contact with an awake body (a finger, the object lifted off
+        it) wakes its whole island. The pile generator does not use this (its piles are unchanged);
+        episodes do, once their pile has settled."""
+        for o in self.objects:
+            pb.changeDynamics(o.body, -1, activationState=pb.ACTIVATION_STATE_ENABLE_SLEEPING, **self._kw)
+
+    def wake(self, objects: list[WorldObject] | None = None) -> None:
+        """Wake sleeping objects (all by default): after a body is moved by hand, its neighbours must feel it."""
+        for o in self.objects if objects is None else objects:
+            pb.changeDynamics(o.body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP, **self._kw)
+
     def close(self) -> None:
         if self.client >= 0:
             pb.disconnect(self.client)

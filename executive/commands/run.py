@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+from executive.commands.options import parse_range
 from executive.errors import UsageError
 
 DEFAULT_TREE = Path(__file__).resolve().parents[2] / "trees" / "unstack.xml"
@@ -26,9 +27,9 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="pile seed (twin)")
     p.add_argument(
         "--objects",
-        type=int,
         default=None,
-        help="objects dropped into the pile (twin; default 3-5; any pushed out while it forms are removed)",
+        help="objects dropped into the pile, N or MIN:MAX (twin; default 3:5, as `bench unstack --objects`, "
+        "so a benchmark pile replays with its seed; any pushed out while it forms are removed)",
     )
     p.add_argument("--gui", action="store_true", help="show the PyBullet GUI")
     p.add_argument("--log", default=None, help="MCAP log file (default runs/<timestamp>.mcap)")
@@ -64,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--max-ticks: must be at least 1, got {args.max_ticks}")
     if args.tick_hz <= 0:
         raise UsageError(f"--tick-hz: must be positive, got {args.tick_hz}")
-    if args.objects is not None and not 1 <= args.objects <= 10:
+    objects = parse_range(args.objects, "--objects") if args.objects is not None else (3, 5)
+    if objects[1] > 10:
         raise UsageError(f"--objects: must be between 1 and 10, got {args.objects}")
     tree = check_tree(args.tree)
     if args.hardware:
@@ -73,7 +75,6 @@ def run(args: argparse.Namespace) -> int:
         return run_hardware(args, tree)
     from executive.twin_run import run_twin_episode
 
-    objects = (args.objects, args.objects) if args.objects else (3, 5)
     log = None if args.no_log else args.log
     start = time.perf_counter()
     summary = run_twin_episode(

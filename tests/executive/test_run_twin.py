@@ -29,25 +29,14 @@ def oracle_runs(tmp_path_factory):
     ]
 
 
-# Seed 1: a known defect, left open — after the release over the tray the plate stays wedged in the open
-# hand, rides away with it on the next pre-grasp and falls off on the way (so it never lands in the tray).
-KNOWN_FAILING_SEEDS = {1}
 
 
 def test_oracle_clears_seeded_piles_without_insecure_picks(oracle_runs):
-    for seed, (summary, _) in enumerate(oracle_runs):
+    for summary, _ in oracle_runs:
         assert summary.insecure_picks == 0, summary
         assert summary.sim_s > 10  # the arm really moved the objects, taking simulated time
-        if seed in KNOWN_FAILING_SEEDS:
-            continue
         assert summary.cleared, summary
         assert summary.removed == summary.objects >= 2  # objects knocked out while the pile forms are removed
-
-
-@pytest.mark.xfail(strict=True, reason="known defect: an object can stay wedged in the open hand after release")
-def test_oracle_clears_seed_1(oracle_runs):
-    summary, _ = oracle_runs[1]
-    assert summary.cleared, summary
 
 
 def test_the_log_holds_every_tick_and_the_decisions(oracle_runs):
@@ -101,6 +90,8 @@ def test_missing_weights_stop_the_learned_tree_with_the_file_name(tmp_path):
         (["--tree", "/nonexistent.xml"], "--tree"),
         (["--max-ticks", "0"], "--max-ticks"),
         (["--objects", "0"], "--objects"),
+        (["--objects", "3:11"], "--objects"),
+        (["--objects", "five"], "--objects"),
     ],
 )
 def test_bad_run_options_are_usage_errors(argv, message):
