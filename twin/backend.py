@@ -28,6 +28,11 @@ FINGER_CLOSED_M = 0.0425
 FINGER_SPEED_M_S = 0.05
 STALL_SPEED_M_S = 1e-3  # a closing finger slower than this has met the object
 FINGER_LATCH_SQUEEZE_M = 0.003  # a stalled finger's frozen command lies this far inside the object
+# Opening is not force-limited: the fingers open with their motors' full effort (the URDF's finger
+# effort limit). Opened with only a grasp's 20 N, a finger on a held can stayed shut: PyBullet resolves
+# some cylinder-against-box contacts with the normal the wrong way round, the contact then pushes the
+# finger inwards as hard as the motor pulls it out, and the can rode away in the "open" hand.
+FINGER_OPEN_FORCE_N = 40.0
 
 
 def _joint_map(world: World) -> dict[str, int]:
@@ -162,7 +167,7 @@ class TwinGripper:
         self._target = 0.0
         self._closing = False
         self._command = 0.0
-        self._force = 20.0
+        self._force = FINGER_OPEN_FORCE_N
         self._latched: list[float | None] = [None, None]  # per finger: the frozen command
         for j in self.joints:
             pb.changeDynamics(
@@ -198,7 +203,7 @@ class TwinGripper:
     def open(self, width_m: float | None = None) -> None:
         """Open fully, or to a gap of width_m between the pads (the pre-shape before an approach)."""
         gap = KG2.max_opening_m if width_m is None else float(np.clip(width_m, 0.0, KG2.max_opening_m))
-        self._target, self._force, self._closing = (KG2.max_opening_m - gap) / 2, 20.0, False
+        self._target, self._force, self._closing = (KG2.max_opening_m - gap) / 2, FINGER_OPEN_FORCE_N, False
         self._latched = [None, None]
 
     def close(self, force_limit_n: float) -> None:

@@ -129,3 +129,11 @@ def test_json_summary_has_the_documented_keys(tmp_path, capsys):
         "wall_s",
     }
     assert code == (0 if summary["cleared"] else 1)
+
+
+@pytest.mark.slow
+def test_the_last_can_leaves_the_opened_hand():
+    # Pile 3,000,006: with the hand opening at only the grasp's 20 N, the last object (a can) stayed
+    # between the "open" fingers after the release and rode away with the retreat: not cleared.
+    summary = run_twin_episode(ORACLE, 3_000_006, (3, 5), write_log=False)
+    assert summary.cleared and summary.insecure_picks == 0, summary
