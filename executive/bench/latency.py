@@ -27,10 +27,9 @@ def register(subparsers) -> None:
 
 
 def measure(frames: int = 30, seed: int = 3_100_000) -> dict:
+    from executive.bench.reasoning import reason_once
     from executive.context import DEFAULT_CSL_YOLO_WEIGHTS, DEFAULT_GRRN_WEIGHTS, ModelCache
-    from executive.grasp_geometry import grasp_pose_from_rect
     from executive.twin_run import run_twin_episode
-    from perception.reasoning import select_grasp, select_secure_target
     from robot.kinematics import OBSERVE_Q, Kinematics
     from robot.limits import load_limits
     from robot.planning import plan_segment
@@ -57,14 +56,7 @@ def measure(frames: int = 30, seed: int = 3_100_000) -> dict:
         else:
             result[key] = None
 
-    def reason() -> None:
-        choice = select_secure_target(graph.detections, graph.adjacency)
-        if choice.target is not None:
-            g = select_grasp(graph.detections[choice.target].box_xyxy, grasps)
-            if g.grasp is not None:
-                grasp_pose_from_rect(grasps[g.grasp], frame)
-
-    result["reasoning_ms"] = summary_ms(time_ms(reason, frames))
+    result["reasoning_ms"] = summary_ms(time_ms(lambda: reason_once(graph, grasps, frame), frames))
     kin, limits = Kinematics.from_urdf(), load_limits()
     rng = np.random.default_rng(seed)
     targets = [kin.fk(kin.random_configuration(rng)) for _ in range(100)]

@@ -57,18 +57,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _reason(graph, grasps: list, frame) -> None:
-    """What SelectTarget, SelectGrasp and the grasp pose do with one perception, without the tree."""
-    from executive.grasp_geometry import grasp_pose_from_rect
-    from perception.reasoning import select_grasp, select_secure_target
-
-    choice = select_secure_target(graph.detections, graph.adjacency)
-    if choice.target is not None:
-        g = select_grasp(graph.detections[choice.target].box_xyxy, grasps)
-        if g.grasp is not None:
-            grasp_pose_from_rect(grasps[g.grasp], frame)
-
-
 def _load_networks(use: bool) -> dict[str, Any]:
     """The networks whose weights are shipped, loaded once (loading is not part of a decision)."""
     from executive.context import DEFAULT_CSL_YOLO_WEIGHTS, DEFAULT_GRRN_WEIGHTS, ModelCache
@@ -86,6 +74,7 @@ def _load_networks(use: bool) -> dict[str, Any]:
 
 def _measure_pile(seed: int, n: int, frames: int, max_ticks: int, nets: dict[str, Any], warm_up: bool) -> dict:
     """Raw timings (ms lists) and counts for one pile; warm_up runs one untimed decision first."""
+    from executive.bench.reasoning import reason_once
     from executive.twin_run import run_twin_episode
     from twin.episode import TwinEpisode
 
@@ -102,14 +91,14 @@ def _measure_pile(seed: int, n: int, frames: int, max_ticks: int, nets: dict[str
         g = nets["grrn"].predict(frame.color) if "grrn" in nets else graph
         # DetectGrasps hands the rectangles on best first; sorting is part of its cost.
         r = sorted(nets["csl_yolo"].predict(frame.color), key=lambda x: -x.score) if "csl_yolo" in nets else grasps
-        _reason(g, r, frame)
+        reason_once(g, r, frame)
 
     # Untimed first calls: the first forward pass and first reasoning pay for lazy initialisation. A
     # forward pass takes seconds on a CPU, so the networks are warmed up on the first pile only.
-    _reason(graph, grasps, frame)
+    reason_once(graph, grasps, frame)
     if warm_up:
         decide()
-    reasoning = time_ms(lambda: _reason(graph, grasps, frame), frames)
+    reasoning = time_ms(lambda: reason_once(graph, grasps, frame), frames)
     decision = time_ms(decide, frames)
     with tempfile.TemporaryDirectory() as tmp:
         summary, timings = run_twin_episode(
