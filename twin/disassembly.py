@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from twin.episode import INSECURE_MOVE_M, INSECURE_TILT_RAD, TwinEpisode, _tilt_between
+from twin.episode import TwinEpisode, disturbed_too_much, tilt_between
 from twin.ground_truth import support_adjacency
 from twin.world import DT, World, WorldObject
 
@@ -93,6 +93,6 @@ def _take_away_is_secure(world: World, obj: WorldObject, rest: list[WorldObject]
         for o in rest:
             p0, q0 = start[o.index]
             p, q = world.pose(o.body)
-            if np.linalg.norm(p - p0) > INSECURE_MOVE_M or _tilt_between(q0, q) > INSECURE_TILT_RAD:
+            if disturbed_too_much(float(np.linalg.norm(p - p0)), tilt_between(q0, q)):
                 return False
     return True

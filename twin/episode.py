@@ -26,11 +26,16 @@ INSECURE_MOVE_M = 0.02
 INSECURE_TILT_RAD = np.deg2rad(20.0)
 
 
-def _tilt_between(q0: np.ndarray, q1: np.ndarray) -> float:
+def tilt_between(q0: np.ndarray, q1: np.ndarray) -> float:
     """Angle between the body z axes of two orientations (how far an object tipped)."""
     z0 = np.asarray(pb.getMatrixFromQuaternion(list(q0))).reshape(3, 3)[:, 2]
     z1 = np.asarray(pb.getMatrixFromQuaternion(list(q1))).reshape(3, 3)[:, 2]
     return float(np.arccos(np.clip(z0 @ z1, -1.0, 1.0)))
+
+
+def disturbed_too_much(move_m: float, tilt_rad: float) -> bool:
+    """The insecure-pick rule for one object: moved more than 2 cm or tipped more than 20°."""
+    return move_m > INSECURE_MOVE_M or tilt_rad > INSECURE_TILT_RAD
 
 
 @dataclass
@@ -40,7 +45,7 @@ class PickRecord:
 
     @property
     def insecure(self) -> bool:
-        return any(m > INSECURE_MOVE_M or t > INSECURE_TILT_RAD for m, t in self.disturbed.values())
+        return any(disturbed_too_much(m, t) for m, t in self.disturbed.values())
 
 
 class PickMonitor:
@@ -98,7 +103,7 @@ class PickMonitor:
                 continue
             p0, q0 = self._start[o.index]
             p, q = self.world.pose(o.body)
-            move, tilt = float(np.linalg.norm(p - p0)), _tilt_between(q0, q)
+            move, tilt = float(np.linalg.norm(p - p0)), tilt_between(q0, q)
             old = self._record.disturbed.get(o.index, (0.0, 0.0))
             self._record.disturbed[o.index] = (max(old[0], move), max(old[1], tilt))
 

@@ -40,13 +40,26 @@ def register(subparsers) -> None:
 def _episode(job: tuple) -> dict:
     tree, seed, objects, log_dir, max_ticks = job
     from executive.twin_run import run_twin_episode
-    from twin.disassembly import secure_removal_order
 
     log = Path(log_dir) / f"{Path(tree).stem}-{seed}.mcap" if log_dir else None
     s = run_twin_episode(Path(tree), seed, objects, log_path=log, write_log=log is not None, max_ticks=max_ticks)
     d = asdict(s)
-    d.update(tree=tree, seed=seed, secure_order_exists=secure_removal_order(seed, objects).exists)
+    d.update(tree=tree, seed=seed)
     return d
+
+
+def _secure_order_exists(job: tuple) -> tuple[int, bool]:
+    seed, objects = job
+    from twin.disassembly import secure_removal_order
+
+    return seed, secure_removal_order(seed, objects).exists
+
+
+def _imap(fn, items: list, pool, bar):
+    """fn over items, in the pool's processes when there is one, ticking the progress bar."""
+    for result in pool.imap_unordered(fn, items) if pool is not None else map(fn, items):
+        bar.update(1)
+        yield result
 
 
 def aggregate(records: list[dict]) -> dict:
@@ -87,19 +100,21 @@ def run(args) -> int:
     log_dir = str(out / "logs") if out else None
     if log_dir:
         Path(log_dir).mkdir(exist_ok=True)
-    jobs = [(t, args.seed + k, objects, log_dir, args.max_ticks) for k in range(args.scenes) for t in trees]
-    records = []
-    bar = tqdm(total=len(jobs), desc="unstack episodes", unit="episode")
-    if args.workers > 1:
-        with mp.get_context("spawn").Pool(args.workers) as pool:
-            for r in pool.imap_unordered(_episode, jobs):
-                records.append(r)
-                bar.update(1)
-    else:
-        for job in jobs:
-            records.append(_episode(job))
-            bar.update(1)
+    seeds = [args.seed + k for k in range(args.scenes)]
+    jobs = [(t, seed, objects, log_dir, args.max_ticks) for seed in seeds for t in trees]
+    searches = [(seed, objects) for seed in seeds]  # once per pile, whatever the number of trees
+    bar = tqdm(total=len(searches) + len(jobs), desc="secure-order search, then episodes", unit="job")
+    pool = mp.get_context("spawn").Pool(args.workers) if args.workers > 1 else None
+    try:
+        secure = dict(_imap(_secure_order_exists, searches, pool, bar))
+        records = list(_imap(_episode, jobs, pool, bar))
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
     bar.close()
+    for r in records:
+        r["secure_order_exists"] = secure[r["seed"]]
     records.sort(key=lambda r: (trees.index(r["tree"]), r["seed"]))
     result = {
         "trees": {t: aggregate([r for r in records if r["tree"] == t]) for t in trees},

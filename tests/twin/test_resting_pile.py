@@ -4,7 +4,7 @@ reacts when something does."""
 import numpy as np
 import pybullet as pb
 
-from twin.episode import TwinEpisode, _tilt_between
+from twin.episode import TwinEpisode, tilt_between
 from twin.ground_truth import support_adjacency
 
 
@@ -14,7 +14,7 @@ def _worst_drift(episode, seconds):
     w.step(int(seconds * 240))
     return max(
         (float(np.linalg.norm(w.pose(o.body)[0] - start[o.index][0])),
-         float(np.degrees(_tilt_between(start[o.index][1], w.pose(o.body)[1]))))
+         float(np.degrees(tilt_between(start[o.index][1], w.pose(o.body)[1]))))
         for o in w.objects
     )
 
