@@ -65,16 +65,20 @@ def contact_tilt_rad(shape: Shape, rot: np.ndarray, u: np.ndarray) -> float:
     """How far from vertical the object's surface is where pads closing along u touch it: the angle
     between the surface normal there and the horizontal. A box is touched on the face whose normal is
     its body axis nearest u; a cylinder (can, cup, mug, plate) on its side wall, whose normal is u
-    without its component along the cylinder's axis. A ball and an irregular mesh count as vertical
-    (a ball is gripped about its equator; a mesh has no face to speak of)."""
+    without its component along the cylinder's axis, or, closing within 45° of that axis, on its ends.
+    A ball and an irregular mesh count as vertical (a ball is gripped about its equator; a mesh has no
+    face to speak of)."""
     if shape.kind == "box":
         k = int(np.argmax(np.abs(rot.T @ u)))
         n = rot[:, k]
     elif shape.kind in ("cylinder", "cup", "mug"):
         a = rot[:, 2]
-        n = u - (u @ a) * a
-        if np.linalg.norm(n) < 1e-9:  # closing along the axis: on the flat ends
+        if abs(u @ a) > np.cos(np.pi / 4):
+            # Closing nearer the axis than the side: the pads press on the flat ends. (u minus its axis
+            # component is then a tiny vector, pointing anywhere, up included, for a lying can.)
             n = a
+        else:
+            n = u - (u @ a) * a
     else:
         return 0.0
     n = n / np.linalg.norm(n)

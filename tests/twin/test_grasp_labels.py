@@ -95,3 +95,28 @@ def test_no_grasp_closes_across_a_steep_lean(monkeypatch):
         assert leaning and all(contact_tilt_rad(book.spec.shape, rot, g.closing_axis) > np.deg2rad(30) for g in leaning)
     finally:
         episode.close()
+
+
+@pytest.mark.parametrize("axis_z", [0.0, 1e-3, -0.02])
+def test_pads_closing_along_a_lying_cylinder_press_on_its_upright_ends(axis_z):
+    # A mug that settled on its side has an axis a hair off horizontal; u minus its axis component is
+    # then a tiny vector that may point straight up, which once read as a 90° lean and left every
+    # lying mug of the 100-pile benchmark without a grasp.
+    a = np.array([np.sqrt(1 - axis_z**2), 0.0, axis_z])
+    side = np.cross(a, [0.0, 0.0, 1.0])
+    side /= np.linalg.norm(side)
+    rot = np.column_stack([np.cross(side, a), side, a])
+    mug = Shape("mug", radius=0.027, height=0.06, mass=0.1)
+    along = np.array([1.0, 0.0, 0.0])
+    across = np.array([0.0, 1.0, 0.0])
+    assert contact_tilt_rad(mug, rot, along) == pytest.approx(abs(np.arcsin(axis_z)), abs=1e-6)
+    assert contact_tilt_rad(mug, rot, across) < np.deg2rad(1.0)
+
+
+def test_pads_on_a_tilted_cylinders_side_wall_lean_with_it():
+    tilt = np.deg2rad(30.0)
+    a = np.array([np.sin(tilt), 0.0, np.cos(tilt)])  # leaning 30° from upright towards +x
+    rot = np.column_stack([np.array([np.cos(tilt), 0.0, -np.sin(tilt)]), np.array([0.0, 1.0, 0.0]), a])
+    can = Shape("cylinder", radius=0.03, height=0.1, mass=0.2)
+    assert contact_tilt_rad(can, rot, np.array([1.0, 0.0, 0.0])) == pytest.approx(tilt, abs=1e-6)
+    assert contact_tilt_rad(can, rot, np.array([0.0, 1.0, 0.0])) == pytest.approx(0.0, abs=1e-6)
