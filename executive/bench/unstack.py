@@ -18,6 +18,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from executive.bench.unstack_report import piles_without
 from executive.commands.options import parse_range, positive, writable_dir
 from executive.errors import UsageError
 
@@ -133,7 +134,7 @@ def run(args) -> int:
             print(
                 f"{t}: cleared {a['cleared_rate']:.0%}, insecure picks {a['insecure_pick_rate']:.1%} "
                 f"({a['insecure_picks_on_piles_with_secure_order']} on piles with a secure order; "
-                f"{a['piles_without_secure_order']} piles have none), "
+                f"{piles_without(a['piles_without_secure_order'])}), "
                 f"failed grasps {a['failed_grasp_rate']:.1%}, {a['wall_s_per_object'] or 0:.1f} wall s/object"
             )
     return 0

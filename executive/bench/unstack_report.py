@@ -6,6 +6,11 @@ import json
 from pathlib import Path
 
 
+def piles_without(n: int) -> str:
+    """'1 pile has none' / '3 piles have none': how many piles admit no secure order."""
+    return f"{n} pile has none" if n == 1 else f"{n} piles have none"
+
+
 def markdown_table(result: dict) -> str:
     rows = [
         "| tree | episodes | cleared | objects removed | insecure picks | of them on piles with a secure order "
@@ -16,7 +21,7 @@ def markdown_table(result: dict) -> str:
         rows.append(
             f"| `{Path(tree).name}` | {a['episodes']} | {a['cleared_rate']:.0%} | {a['removed']}/{a['objects']} | "
             f"{a['insecure_picks']}/{a['picks']} ({a['insecure_pick_rate']:.1%}) | "
-            f"{a['insecure_picks_on_piles_with_secure_order']} ({a['piles_without_secure_order']} piles have none) | "
+            f"{a['insecure_picks_on_piles_with_secure_order']} ({piles_without(a['piles_without_secure_order'])}) | "
             f"{a['failed_grasps']}/{a['picks']} ({a['failed_grasp_rate']:.1%}) | {a['retries']} | {a['ticks']} | "
             f"{(a['sim_s_per_object'] or 0):.1f} | {(a['wall_s_per_object'] or 0):.1f} |"
         )

@@ -49,3 +49,17 @@ def test_bad_options_exit_2_naming_the_option(argv, message, capsys):
     rc = main(["bench", "unstack", *[x for kv in base.items() for x in kv]])
     assert rc == 2
     assert message in capsys.readouterr().err
+
+
+def test_the_table_counts_piles_without_a_secure_order_in_words():
+    from executive.bench.unstack_report import markdown_table
+
+    def row(n):
+        a = {"episodes": 3, "cleared_rate": 1.0, "removed": 3, "objects": 3, "insecure_picks": 0, "picks": 3,
+             "insecure_pick_rate": 0.0, "insecure_picks_on_piles_with_secure_order": 0,
+             "piles_without_secure_order": n, "failed_grasps": 0, "failed_grasp_rate": 0.0, "retries": 0,
+             "ticks": 10, "sim_s_per_object": 1.0, "wall_s_per_object": 1.0}
+        return markdown_table({"trees": {"trees/unstack_oracle.xml": a}})
+
+    assert "(1 pile has none)" in row(1)
+    assert "(0 piles have none)" in row(0) and "(2 piles have none)" in row(2)
