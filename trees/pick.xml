@@ -50,6 +50,7 @@
       <input_port name="source" type="str" default="grrn">grrn | ground_truth</input_port>
       <input_port name="weights" type="str" default="grrn-twin-small.safetensors">GrRN weights file</input_port>
       <input_port name="score_threshold" type="float" default="0.5">keep detections scoring at least this</input_port>
+      <input_port name="duplicate_iou" type="float" default="1.0">merge detections whose boxes overlap by more than this IoU into one object (1: never)</input_port>
       <output_port name="graph" type="StackGraph">detections and adjacency probabilities</output_port>
       <description>Detect the objects and predict who rests on whom. source=grrn runs the GrRN network on the colour image; source=ground_truth reads the twin's exact scene (oracle baseline, twin only).</description>
     </Action>

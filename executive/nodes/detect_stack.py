@@ -8,6 +8,7 @@ from py_trees.common import Status
 
 from executive.bt import InputPort, Node, OutputPort
 from executive.context import DEFAULT_GRRN_WEIGHTS, SetupError
+from perception.duplicates import merge_duplicates
 from perception.types import StackGraph
 from robot.types import RGBDFrame
 
@@ -25,6 +26,12 @@ class DetectStack(Node):
         InputPort("source", str, default="grrn", description="grrn | ground_truth"),
         InputPort("weights", str, default=str(DEFAULT_GRRN_WEIGHTS.name), description="GrRN weights file"),
         InputPort("score_threshold", float, default=0.5, description="keep detections scoring at least this"),
+        InputPort(
+            "duplicate_iou",
+            float,
+            default=1.0,
+            description="merge detections whose boxes overlap by more than this IoU into one object (1: never)",
+        ),
         OutputPort("graph", StackGraph, description="detections and adjacency probabilities"),
     )
 
@@ -33,6 +40,9 @@ class DetectStack(Node):
         source = values.get("source", "grrn")
         if isinstance(source, str) and source not in SOURCES:
             return [f"port 'source': expected one of {', '.join(SOURCES)}, got '{source}'"]
+        iou = values.get("duplicate_iou", 1.0)
+        if isinstance(iou, float) and not 0.0 < iou <= 1.0:
+            return [f"port 'duplicate_iou': expected a value in (0, 1], got {iou}"]
         return []
 
     def setup(self, **kwargs) -> None:
@@ -55,6 +65,8 @@ class DetectStack(Node):
             # The port's threshold goes to the network: filtering its output afterwards could only
             # raise the detector's own threshold (0.5), never lower it.
             graph = model.predict(frame.color, score_threshold=self.get_input("score_threshold"))
+        if self.context.recorded is None:
+            graph = merge_duplicates(graph, self.get_input("duplicate_iou"))
         graph = renumbered(graph)
         self.set_output("graph", graph)
         self.context.events.emit("stack", graph=graph, node=self.name)

@@ -49,6 +49,7 @@ class TrainOptions:
     out: Path
     config: str = "twin-small"
     resume: bool = False
+    init: Path | None = None  # start from these shipped weights (and continue their card's history)
     epochs: int | None = None
     batch_size: int | None = None
     workers: int = 0
@@ -220,6 +221,32 @@ def load_checkpoint(ckpt_dir: Path, model: GrRN, opt: torch.optim.Optimizer, cfg
     return state
 
 
+def load_init_weights(path: Path, model: GrRN, cfg: GrrnConfig) -> dict:
+    """Load shipped weights into `model` to go on training them; returns the training state their card
+    records (epochs done, history, steps, seconds), so the schedule and the history continue. The optimizer
+    starts afresh: a weights file holds no optimizer state (its checkpoints may be gone)."""
+    card = weights_io.read_card(path)
+    saved = {k: v for k, v in card["config"].items() if k not in ("epochs", "lr_drop_epoch")}
+    now = {k: v for k, v in cfg.to_dict().items() if k not in ("epochs", "lr_drop_epoch")}
+    if saved != now:
+        diff = sorted(k for k in set(saved) | set(now) if saved.get(k) != now.get(k))
+        raise weights_io.WeightsError(
+            f"{weights_io.card_path(path)}: --init weights use another config (fields {diff})"
+        )
+    state = weights_io.load_tensors(path)
+    weights_io.check_state_dict(model, state, str(path))
+    model.load_state_dict(state)
+    training = card.get("training") or {}
+    history = list(training.get("history") or [])
+    done = int(history[-1]["epoch"]) if history else int(training.get("epochs", 0))
+    return {
+        "epoch": done - 1,
+        "history": history,
+        "train_seconds": float(training.get("train_seconds", 0.0)),
+        "steps": int(training.get("steps", 0)),
+    }
+
+
 # --- the loop -----------------------------------------------------------------------------
 
 
@@ -275,6 +302,10 @@ def _train(opts: TrainOptions, rank: int, world: int) -> dict:
                 print(f"grrn-train: resumed from {ckpt_dir} after epoch {state['epoch'] + 1}", file=sys.stderr)
     elif (ckpt_dir / "last.json").exists():
         raise ValueError(f"{ckpt_dir}: holds a checkpoint already; pass --resume to continue it or remove the folder")
+    if opts.init is not None and state["epoch"] < 0:  # a checkpoint of this run, once there is one, wins
+        state = load_init_weights(Path(opts.init), model, cfg)
+        if rank == 0:
+            print(f"grrn-train: starting from {opts.init} after its epoch {state['epoch'] + 1}", file=sys.stderr)
     if world > 1:
         for p in model.parameters():  # every rank starts from rank 0's tensors
             dist.broadcast(p.data, 0)
@@ -417,6 +448,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--out", required=True, type=Path, help="weights file to write (.safetensors; the card goes beside it)"
     )
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint if there is one")
+    p.add_argument(
+        "--init",
+        type=Path,
+        help="start from these weights (e.g. the shipped ones; fresh optimizer) and continue their card's epochs",
+    )
     p.add_argument("--epochs", type=int, help="total epochs (default: the config's)")
     p.add_argument("--batch-size", type=int, help="images per step and process (default: the config's)")
     p.add_argument("--workers", type=int, default=0, help="data-loading worker processes (default 0)")
@@ -441,11 +477,14 @@ def options_from_args(args: argparse.Namespace) -> TrainOptions:
             raise ValueError(f"--{name.replace('_', '-')} {v}: expected a positive integer")
     if args.workers < 0:
         raise ValueError(f"--workers {args.workers}: expected 0 or more")
+    if args.init is not None and not Path(args.init).is_file():
+        raise ValueError(f"--init {args.init}: weights file is missing")
     return TrainOptions(
         data=Path(args.data),
         out=Path(args.out),
         config=args.config,
         resume=args.resume,
+        init=args.init,
         epochs=args.epochs,
         batch_size=args.batch_size,
         workers=args.workers,

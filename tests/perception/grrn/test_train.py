@@ -88,6 +88,24 @@ def test_resume_repeats_an_uninterrupted_run_exactly(tmp_path, piles):
     ]
 
 
+def test_init_continues_shipped_weights_and_their_history(tmp_path, piles):
+    common = {"batch_size": 2, "max_steps": 2, "overrides": {"phase1_epochs": 1}}
+    train(_opts(tmp_path, piles, "shipped", epochs=1, **common))
+    # Nothing left to train: the weights come back unchanged, the history is the card's.
+    same = train(_opts(tmp_path, piles, "same", epochs=1, init=tmp_path / "shipped.safetensors", **common))
+    assert [h["epoch"] for h in same["training"]["history"]] == [1]
+    a, _ = weights_io.load(tmp_path / "shipped.safetensors")
+    b, _ = weights_io.load(tmp_path / "same.safetensors")
+    for (name, x), y in zip(a.state_dict().items(), b.state_dict().values(), strict=True):
+        assert torch.equal(x, y), name
+    more = train(_opts(tmp_path, piles, "more", epochs=2, init=tmp_path / "shipped.safetensors", **common))
+    assert [(h["epoch"], h["phase"]) for h in more["training"]["history"]] == [(1, 1), (2, 2)]
+    assert more["training"]["steps"] == 4
+    with pytest.raises(weights_io.WeightsError, match=r"another config \(fields \['hidden'"):
+        train(_opts(tmp_path, piles, "other", epochs=2, init=tmp_path / "shipped.safetensors", batch_size=2,
+                    max_steps=1, overrides={"hidden": 96}))
+
+
 def test_checkpoint_guards(tmp_path, piles):
     train(_opts(tmp_path, piles, "g", epochs=1, batch_size=2, max_steps=1))
     with pytest.raises(ValueError, match="holds a checkpoint already; pass --resume"):
