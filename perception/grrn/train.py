@@ -195,6 +195,15 @@ def save_checkpoint(ckpt_dir: Path, model: GrRN, opt: torch.optim.Optimizer, sta
     return target
 
 
+def _check_same_config(saved_config: dict, cfg: GrrnConfig, what: str) -> None:
+    """The network must be the same; only the schedule's length (epochs, lr drop) may change."""
+    saved = {k: v for k, v in saved_config.items() if k not in ("epochs", "lr_drop_epoch")}
+    now = {k: v for k, v in cfg.to_dict().items() if k not in ("epochs", "lr_drop_epoch")}
+    if saved != now:
+        diff = sorted(k for k in set(saved) | set(now) if saved.get(k) != now.get(k))
+        raise weights_io.WeightsError(f"{what} another config (fields {diff})")
+
+
 def load_checkpoint(ckpt_dir: Path, model: GrRN, opt: torch.optim.Optimizer, cfg: GrrnConfig) -> dict | None:
     """Restore model and optimizer from `last.json`; None if there is no checkpoint yet."""
     pointer = ckpt_dir / "last.json"
@@ -207,13 +216,7 @@ def load_checkpoint(ckpt_dir: Path, model: GrRN, opt: torch.optim.Optimizer, cfg
         raise weights_io.WeightsError(f"{pointer}: unreadable checkpoint ({e})") from e
     if state.get("format") != CHECKPOINT_FORMAT:
         raise weights_io.WeightsError(f"{target / 'state.json'}: field 'format' is not {CHECKPOINT_FORMAT!r}")
-    saved = {k: v for k, v in state["config"].items() if k not in ("epochs", "lr_drop_epoch")}
-    now = {k: v for k, v in cfg.to_dict().items() if k not in ("epochs", "lr_drop_epoch")}
-    if saved != now:
-        diff = sorted(k for k in set(saved) | set(now) if saved.get(k) != now.get(k))
-        raise weights_io.WeightsError(
-            f"{target / 'state.json'}: checkpoint was made with another config (fields {diff})"
-        )
+    _check_same_config(state["config"], cfg, f"{target / 'state.json'}: checkpoint was made with")
     model_state = weights_io.load_tensors(target / "model.safetensors")
     weights_io.check_state_dict(model, model_state, str(target / "model.safetensors"))
     model.load_state_dict(model_state)
@@ -226,13 +229,7 @@ def load_init_weights(path: Path, model: GrRN, cfg: GrrnConfig) -> dict:
     records (epochs done, history, steps, seconds), so the schedule and the history continue. The optimizer
     starts afresh: a weights file holds no optimizer state (its checkpoints may be gone)."""
     card = weights_io.read_card(path)
-    saved = {k: v for k, v in card["config"].items() if k not in ("epochs", "lr_drop_epoch")}
-    now = {k: v for k, v in cfg.to_dict().items() if k not in ("epochs", "lr_drop_epoch")}
-    if saved != now:
-        diff = sorted(k for k in set(saved) | set(now) if saved.get(k) != now.get(k))
-        raise weights_io.WeightsError(
-            f"{weights_io.card_path(path)}: --init weights use another config (fields {diff})"
-        )
+    _check_same_config(card["config"], cfg, f"{weights_io.card_path(path)}: --init weights use")
     state = weights_io.load_tensors(path)
     weights_io.check_state_dict(model, state, str(path))
     model.load_state_dict(state)
