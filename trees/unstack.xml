@@ -11,7 +11,7 @@
     <RetryUntilSuccessful num_attempts="24">
       <Sequence name="Round">
         <Perceive frame="{frame}"/>
-        <DetectStack source="grrn" score_threshold="0.3" duplicate_iou="0.8" frame="{frame}" graph="{graph}"/>
+        <DetectStack source="grrn" score_threshold="0.3" frame="{frame}" graph="{graph}"/>
         <Fallback>
           <IsPileCleared graph="{graph}"/>
           <Sequence name="PickOne">
@@ -21,7 +21,7 @@
                 <SubTree ID="PlanSecurePick" _autoremap="true"/>
                 <SubTree ID="ExecutePick" _autoremap="true"/>
                 <Perceive name="PerceiveAfter" frame="{frame_after}"/>
-                <DetectStack name="DetectAfter" source="grrn" score_threshold="0.3" duplicate_iou="0.8" frame="{frame_after}" graph="{graph_after}"/>
+                <DetectStack name="DetectAfter" source="grrn" score_threshold="0.3" frame="{frame_after}" graph="{graph_after}"/>
                 <VerifyRemoved before="{graph}" target="{target}" after="{graph_after}"/>
               </Sequence>
               <SubTree ID="RecoverToObserve" _autoremap="true"/>
