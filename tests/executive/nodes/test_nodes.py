@@ -295,3 +295,36 @@ def test_detect_stack_passes_its_score_threshold_to_the_network():
     assert _tick(node) == Status.SUCCESS
     assert fake.thresholds == [0.3]
     assert [d.score for d in bb.root.get("graph").detections] == [0.9, 0.4]  # 0.4 survives a 0.3 threshold
+
+
+class _TwiceSeenGrrn:
+    """Stands in for GrRN reporting one object twice, the first copy "resting on" the second."""
+
+    def predict(self, rgb, score_threshold=None):
+        box = pixel_box(*BOXES[2])
+        near = (box[0] + 1.0, box[1], box[2], box[3] + 1.0)
+        dets = [Detection(box, "box", 0.8, 0), Detection(near, "box", 0.6, 1)]
+        return StackGraph(dets, np.array([[0.0, 0.9], [0.1, 0.0]]))
+
+
+@pytest.mark.parametrize(("duplicate_iou", "objects"), [("0.8", 1), ("1.0", 2)])
+def test_detect_stack_merges_duplicates_only_when_its_port_says(duplicate_iou, objects):
+    from executive.nodes.detect_stack import DetectStack, weights_path
+
+    ctx = context()
+    ctx.models._models[("GrRN", str(weights_path("grrn-twin-small.safetensors")))] = _TwiceSeenGrrn()
+    node, bb = _node(
+        DetectStack, {"frame": "{frame}", "graph": "{graph}", "duplicate_iou": duplicate_iou}, ctx,
+        frame=frame_with_boxes(BOXES),
+    )
+    assert _tick(node) == Status.SUCCESS
+    assert len(bb.root.get("graph").detections) == objects
+
+
+def test_detect_stack_rejects_a_duplicate_iou_outside_0_1():
+    from executive.nodes.detect_stack import DetectStack
+
+    assert DetectStack.check_ports({"duplicate_iou": 1.5}, 0) == [
+        "port 'duplicate_iou': expected a value in (0, 1], got 1.5"
+    ]
+    assert DetectStack.check_ports({"duplicate_iou": 0.8}, 0) == []
