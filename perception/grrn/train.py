@@ -403,7 +403,8 @@ def _train(opts: TrainOptions, rank: int, world: int) -> dict:
                     "seed": dataset.index.seed,
                     "scenes": len(dataset),
                     "objects": list(dataset.index.objects),
-                    "extra": dataset.index.extra,
+                    # The dataset's totals; its per-scene table stays in the dataset (it would fill the card).
+                    "extra": {k: v for k, v in dataset.index.extra.items() if k != "per_scene"},
                 },
                 "training": {
                     "epochs": cfg.epochs,
