@@ -30,9 +30,8 @@ def merge_duplicates(graph: StackGraph, iou: float) -> StackGraph:
     if n < 2 or iou >= 1.0:
         return graph
     order = sorted(range(n), key=lambda k: -graph.detections[k].score)
-    overlap = iou_matrix(
-        np.array([d.box_xyxy for d in graph.detections]), np.array([d.box_xyxy for d in graph.detections])
-    )
+    boxes = np.array([d.box_xyxy for d in graph.detections])
+    overlap = iou_matrix(boxes, boxes)
     groups: list[list[int]] = []
     owner: dict[int, int] = {}
     for k in order:
@@ -45,8 +44,7 @@ def merge_duplicates(graph: StackGraph, iou: float) -> StackGraph:
     if len(groups) == n:
         return graph
     p = graph.adjacency
-    m = len(groups)
-    merged = np.zeros((m, m))
+    merged = np.zeros((len(groups), len(groups)))
     for a, ga in enumerate(groups):
         for b, gb in enumerate(groups):
             if a != b:

@@ -37,13 +37,14 @@ class DetectStack(Node):
 
     @classmethod
     def check_ports(cls, values: dict, children: int) -> list[str]:
+        problems = []
         source = values.get("source", "grrn")
         if isinstance(source, str) and source not in SOURCES:
-            return [f"port 'source': expected one of {', '.join(SOURCES)}, got '{source}'"]
+            problems.append(f"port 'source': expected one of {', '.join(SOURCES)}, got '{source}'")
         iou = values.get("duplicate_iou", 1.0)
         if isinstance(iou, float) and not 0.0 < iou <= 1.0:
-            return [f"port 'duplicate_iou': expected a value in (0, 1], got {iou}"]
-        return []
+            problems.append(f"port 'duplicate_iou': expected a value in (0, 1], got {iou}")
+        return problems
 
     def setup(self, **kwargs) -> None:
         if self.context.recorded is not None:
