@@ -10,7 +10,7 @@ pad sweeps while closing, so a neighbour reaching in under the target's edge is 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -26,6 +26,7 @@ SWEEP_MARGIN_M = 0.004  # the object's own side (and its depth edge pixels) lie 
 # The rectangle's opening includes 10 mm of clearance per side; a few mm over the hand's 85 mm (pixel
 # rounding, perspective) still closes on the object.
 OPENING_TOLERANCE_M = 0.004
+WIDEN_STEP_M = 0.005  # opening increments when a rectangle is widened to fit (see grasp_pose_from_rect)
 
 
 @dataclass(frozen=True)
@@ -79,12 +80,19 @@ def grasp_pose_from_rect(
     cloud: np.ndarray | None = None,
     gripper: GripperGeometry = KG2,
     shallow: bool = False,
+    widen_m: float = 0.0,
 ) -> GraspPose3D:
     """The top-down grasp pose for a rectangle, or ok=False with the reason it does not fit.
 
     shallow: the object rests on another one, whose top may hide right under the object's sides where
     the depth image cannot see it (a plate on a plate of the same size); the pads then reach only the
-    minimum overlap down the object's side instead of GRASP_DEPTH_M, so they close above what it rests on."""
+    minimum overlap down the object's side instead of GRASP_DEPTH_M, so they close above what it rests on.
+
+    widen_m: when the fingers would land on something too high at the rectangle's opening, try openings
+    up to this much wider (in WIDEN_STEP_M steps, never past the hand's), keeping the centre and the
+    closing axis. A learned detector's widths run short of the object more often than its centres and
+    angles are wrong; each wider opening is checked by the same floor rule, so what fits is clear of
+    everything under and beside the pads."""
     k = frame.intrinsics
     if not (0 <= rect.cx < k.width and 0 <= rect.cy < k.height):
         return GraspPose3D(False, f"rectangle centre ({rect.cx:.0f}, {rect.cy:.0f}) is outside the image")
@@ -109,6 +117,23 @@ def grasp_pose_from_rect(
             False, f"needs an opening of {opening * 1000:.0f} mm > {gripper.max_opening_m * 1000:.0f} mm"
         )
     cloud = points_in_base(frame) if cloud is None else cloud
+    first = _fit(top, axis, opening, cloud, gripper, shallow)
+    if first.ok or widen_m <= 0:
+        return first
+    widest = min(opening + widen_m, gripper.max_opening_m)
+    tries = list(np.arange(opening + WIDEN_STEP_M, widest, WIDEN_STEP_M)) + [widest]
+    for wider_opening in (float(o) for o in tries if o > opening):
+        wider = _fit(top, axis, wider_opening, cloud, gripper, shallow)
+        if wider.ok:
+            reason = f"ok (opening widened from {opening * 1000:.0f} to {wider_opening * 1000:.0f} mm)"
+            return replace(wider, reason=reason)
+    return first
+
+
+def _fit(
+    top: np.ndarray, axis: np.ndarray, opening: float, cloud: np.ndarray, gripper: GripperGeometry, shallow: bool
+) -> GraspPose3D:
+    """The pose for this centre, closing axis and opening, or why the fingers cannot go down there."""
     side = np.array([-axis[1], axis[0], 0.0])
     floor = -np.inf
     rel = cloud[:, :2] - top[:2]

@@ -66,6 +66,7 @@ def select_secure_target(
     cover_threshold: float = 0.5,
     rule: str = "power",
     exclude: tuple[int, ...] = (),
+    heights: list[float] | None = None,
 ) -> TargetChoice:
     """Pick an object nothing rests on.
 
@@ -74,7 +75,12 @@ def select_secure_target(
     - `rule`: "power" ranks the tops of the longest chains first (paper §3.1), "uncovered" any uncovered
       object; ties are broken by the detection score, then by the index (deterministic).
     - `exclude`: objects already tried and failed this round.
+    - `heights`: each object's top (m, e.g. from the depth image). When given, ties among the candidates
+      are broken by height instead of score: a missed relation (an under-trained network's usual error)
+      then costs less, because what lies highest in a pile is the least likely to carry anything.
     """
+    if heights is not None and len(heights) != len(detections):
+        raise ValueError(f"heights: expected one per detection ({len(detections)}), got {len(heights)}")
     n = len(detections)
     p = np.asarray(p, dtype=np.float64).reshape(n, n)
     a = decide_edges(p, edge_threshold)
@@ -95,7 +101,12 @@ def select_secure_target(
         else:
             candidates.append(i)
             reasons[i] = "top of a chain" if i in tops else "uncovered"
-    ranked = sorted(candidates, key=lambda i: (i not in tops, -detections[i].score, i))
+    if heights is None:
+        ranked = sorted(candidates, key=lambda i: (i not in tops, -detections[i].score, i))
+    else:
+        ranked = sorted(candidates, key=lambda i: (i not in tops, -heights[i], i))
+        for i in candidates:
+            reasons[i] += f", top at z={heights[i]:.3f} m"
     return TargetChoice(ranked[0] if ranked else None, ranked, scores, reasons)
 
 

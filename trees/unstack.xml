@@ -1,7 +1,10 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- The paper's secure-grasping policy with learned perception: GrRN finds the objects and who rests on
-     whom, CSL-YOLO the grasp rectangles. Recoveries: another grasp, then another uncovered object; a
-     failed verification re-perceives; at most 24 rounds, then FAILURE. Needs the shipped weights. -->
+     whom, CSL-YOLO the grasp rectangles. Among the objects nothing rests on, the highest in the depth
+     image goes first (what lies on top is the least likely to carry something GrRN missed), and a
+     rectangle too narrow for its object is widened by up to 25 mm until the pads clear it (CSL-YOLO's
+     widths run short). Recoveries: another grasp, then another uncovered object; a failed verification
+     re-perceives; at most 24 rounds, then FAILURE. Needs the shipped weights. -->
 <root BTCPP_format="4" main_tree_to_execute="Unstack">
   <include path="pick.xml"/>
 
@@ -33,15 +36,15 @@
     </RetryUntilSuccessful>
   </BehaviorTree>
 
-  <!-- Try up to 3 uncovered objects, and up to 3 grasps on each, until one plans. -->
+  <!-- Try up to 6 uncovered objects, and up to 3 grasps on each, until one plans. -->
   <BehaviorTree ID="PlanSecurePick">
-    <RetryUntilSuccessful name="NextTarget" num_attempts="3">
+    <RetryUntilSuccessful name="NextTarget" num_attempts="6">
       <Sequence>
-        <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35"/>
+        <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35" prefer="height"/>
         <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}"/>
-            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}"/>
+            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" widen="0.025"/>
             <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" plan="{plan}"/>
           </Sequence>
         </RetryUntilSuccessful>
@@ -55,9 +58,10 @@
       <input_port name="graph" type="StackGraph" default="{graph}">detections and relations (optional)</input_port>
       <input_port name="target" type="int" default="{target}">index of the target object (optional)</input_port>
       <input_port name="support_threshold" type="float" default="0.5">P(target rests on j) above this: grasp shallow, so the pads close above what it rests on</input_port>
+      <input_port name="widen" type="float" default="0.0">when the fingers would land on something, try openings up to this much wider (m)</input_port>
       <output_port name="grasp_pose" type="Pose">end-effector pose at the grasp</output_port>
       <output_port name="opening" type="float" default="{opening}">finger opening for the approach (m)</output_port>
-      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target rests on another object). FAILURE when the grasp does not fit.</description>
+      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target rests on another object); with widen &gt; 0 a rectangle too narrow for the object is widened until the pads clear it. FAILURE when the grasp does not fit.</description>
     </Action>
     <Action ID="DetectGrasps">
       <input_port name="frame" type="RGBDFrame">the frame to detect grasps in</input_port>
@@ -141,10 +145,11 @@
       <input_port name="edge_threshold" type="float" default="0.5">probability above which an edge exists</input_port>
       <input_port name="cover_threshold" type="float" default="0.5">max P(k→i) for object i to count as uncovered</input_port>
       <input_port name="rule" type="str" default="power">power | uncovered</input_port>
+      <input_port name="prefer" type="str" default="score">tie-break among candidates: score | height (depth image)</input_port>
       <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
       <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
       <output_port name="decision" type="any" default="{target_decision}">candidates, scores and reasons</output_port>
-      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Skips objects tried on this frame.</description>
+      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Ties among candidates go to the higher detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). Skips objects tried on this frame.</description>
     </Action>
     <Action ID="SelectTopmost">
       <input_port name="graph" type="StackGraph">detections (the adjacency is ignored)</input_port>

@@ -55,9 +55,10 @@
       <input_port name="graph" type="StackGraph" default="{graph}">detections and relations (optional)</input_port>
       <input_port name="target" type="int" default="{target}">index of the target object (optional)</input_port>
       <input_port name="support_threshold" type="float" default="0.5">P(target rests on j) above this: grasp shallow, so the pads close above what it rests on</input_port>
+      <input_port name="widen" type="float" default="0.0">when the fingers would land on something, try openings up to this much wider (m)</input_port>
       <output_port name="grasp_pose" type="Pose">end-effector pose at the grasp</output_port>
       <output_port name="opening" type="float" default="{opening}">finger opening for the approach (m)</output_port>
-      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target rests on another object). FAILURE when the grasp does not fit.</description>
+      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target rests on another object); with widen &gt; 0 a rectangle too narrow for the object is widened until the pads clear it. FAILURE when the grasp does not fit.</description>
     </Action>
     <Action ID="DetectGrasps">
       <input_port name="frame" type="RGBDFrame">the frame to detect grasps in</input_port>
@@ -141,10 +142,11 @@
       <input_port name="edge_threshold" type="float" default="0.5">probability above which an edge exists</input_port>
       <input_port name="cover_threshold" type="float" default="0.5">max P(k→i) for object i to count as uncovered</input_port>
       <input_port name="rule" type="str" default="power">power | uncovered</input_port>
+      <input_port name="prefer" type="str" default="score">tie-break among candidates: score | height (depth image)</input_port>
       <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
       <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
       <output_port name="decision" type="any" default="{target_decision}">candidates, scores and reasons</output_port>
-      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Skips objects tried on this frame.</description>
+      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Ties among candidates go to the higher detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). Skips objects tried on this frame.</description>
     </Action>
     <Action ID="SelectTopmost">
       <input_port name="graph" type="StackGraph">detections (the adjacency is ignored)</input_port>

@@ -10,6 +10,7 @@ from executive.grasp_geometry import grasp_pose_from_rect
 from executive.nodes.attempts import remember, tried_on
 from perception.reasoning import select_grasp
 from perception.types import GraspRect, StackGraph
+from robot.gripper_geometry import KG2
 from robot.types import Pose, RGBDFrame
 
 
@@ -65,7 +66,8 @@ class ComputeGraspPose(Node):
     DESCRIPTION = (
         "Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening "
         "and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target "
-        "rests on another object). FAILURE when the grasp does not fit."
+        "rests on another object); with widen > 0 a rectangle too narrow for the object is widened until the pads "
+        "clear it. FAILURE when the grasp does not fit."
     )
     PORTS = (
         InputPort("grasp", GraspRect, description="the chosen rectangle"),
@@ -78,9 +80,22 @@ class ComputeGraspPose(Node):
             default=0.5,
             description="P(target rests on j) above this: grasp shallow, so the pads close above what it rests on",
         ),
+        InputPort(
+            "widen",
+            float,
+            default=0.0,
+            description="when the fingers would land on something, try openings up to this much wider (m)",
+        ),
         OutputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
         OutputPort("opening", float, description="finger opening for the approach (m)", default="{opening}"),
     )
+
+    @classmethod
+    def check_ports(cls, values: dict, children: int) -> list[str]:
+        widen = values.get("widen", 0.0)
+        if isinstance(widen, float) and not 0.0 <= widen <= KG2.max_opening_m:
+            return [f"port 'widen': expected metres in [0, {KG2.max_opening_m}], got {widen}"]
+        return []
 
     def _rests_on_something(self) -> bool:
         if not (self.has_input("graph") and self.has_input("target")):
@@ -91,7 +106,9 @@ class ComputeGraspPose(Node):
 
     def update(self) -> Status:
         shallow = self._rests_on_something()
-        g = grasp_pose_from_rect(self.get_input("grasp"), self.get_input("frame"), shallow=shallow)
+        g = grasp_pose_from_rect(
+            self.get_input("grasp"), self.get_input("frame"), shallow=shallow, widen_m=self.get_input("widen")
+        )
         if not g.ok:
             self.feedback_message = g.reason
             return Status.FAILURE
@@ -100,5 +117,6 @@ class ComputeGraspPose(Node):
         self.feedback_message = (
             f"grasp at ({g.center[0]:.3f}, {g.center[1]:.3f}, {g.center[2]:.3f}) yaw {g.yaw_rad:.2f}"
             + (" (shallow: the target rests on another object)" if shallow else "")
+            + (f"; {g.reason[4:-1]}" if g.reason.startswith("ok (") else "")
         )
         return Status.SUCCESS

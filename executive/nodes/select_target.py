@@ -47,7 +47,9 @@ class SelectTarget(_SelectBase):
     DESCRIPTION = (
         "Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) > edge_threshold and > P(j→i); "
         "rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered "
-        "object; an object is covered when any P(k→i) > cover_threshold. Skips objects tried on this frame."
+        "object; an object is covered when any P(k→i) > cover_threshold. Ties among candidates go to the higher "
+        "detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). "
+        "Skips objects tried on this frame."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections and adjacency probabilities"),
@@ -55,18 +57,22 @@ class SelectTarget(_SelectBase):
         InputPort("edge_threshold", float, default=0.5, description="probability above which an edge exists"),
         InputPort("cover_threshold", float, default=0.5, description="max P(k→i) for object i to count as uncovered"),
         InputPort("rule", str, default="power", description="power | uncovered"),
+        InputPort(
+            "prefer", str, default="score", description="tie-break among candidates: score | height (depth image)"
+        ),
         *TARGET_PORTS,
         OutputPort("decision", "any", description="candidates, scores and reasons", default="{target_decision}"),
     )
 
     @classmethod
     def check_ports(cls, values: dict, children: int) -> list[str]:
-        rule = values.get("rule", "power")
-        return (
-            [f"port 'rule': expected power or uncovered, got '{rule}'"]
-            if isinstance(rule, str) and rule not in ("power", "uncovered")
-            else []
-        )
+        problems = []
+        rule, prefer = values.get("rule", "power"), values.get("prefer", "score")
+        if isinstance(rule, str) and rule not in ("power", "uncovered"):
+            problems.append(f"port 'rule': expected power or uncovered, got '{rule}'")
+        if isinstance(prefer, str) and prefer not in ("score", "height"):
+            problems.append(f"port 'prefer': expected score or height, got '{prefer}'")
+        return problems
 
     def update(self) -> Status:
         graph, frame = self.get_input("graph"), self.get_input("frame")
@@ -77,6 +83,7 @@ class SelectTarget(_SelectBase):
             cover_threshold=self.get_input("cover_threshold"),
             rule=self.get_input("rule"),
             exclude=self._tried(frame),
+            heights=object_heights(frame, graph) if self.get_input("prefer") == "height" else None,
         )
         decision = {
             "candidates": choice.candidates,

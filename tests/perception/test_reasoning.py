@@ -1,6 +1,7 @@
 """Secure-grasp reasoning on hand-made adjacency matrices (paper §3.1)."""
 
 import numpy as np
+import pytest
 
 from perception.reasoning import decide_edges, power_rule_candidates, select_secure_target, uncovered
 from perception.types import Detection
@@ -30,3 +31,18 @@ def test_select_secure_target_never_picks_a_covered_object():
     assert "covered" in choice.reasons[0]
     strict = select_secure_target(dets, np.array([[0, 0, 0], [0.4, 0, 0], [0, 0, 0]]), cover_threshold=0.3)
     assert 0 not in strict.candidates
+
+
+def test_heights_break_ties_but_never_uncover_an_object():
+    dets = [Detection((0, 0, 10, 10), "box", s) for s in (0.99, 0.5, 0.8)]
+    p = np.array([[0, 0, 0], [0.9, 0, 0], [0, 0, 0]])  # 1 rests on 0: 0 is covered although highest
+    assert select_secure_target(dets, p, rule="uncovered").candidates == [2, 1]  # by score
+    by_height = select_secure_target(dets, p, rule="uncovered", heights=[0.30, 0.25, 0.20])
+    assert by_height.candidates == [1, 2] and by_height.target == 1
+    assert 0 not in select_secure_target(dets, p, rule="uncovered", heights=[0.9, 0.1, 0.1]).candidates
+
+
+def test_heights_must_match_the_detections():
+    dets = [Detection((0, 0, 10, 10), "box", 0.9)] * 2
+    with pytest.raises(ValueError, match="one per detection"):
+        select_secure_target(dets, np.zeros((2, 2)), heights=[0.1])

@@ -1,5 +1,7 @@
 """Node unit tests against a small fake world (no simulator)."""
 
+import re
+
 import numpy as np
 import pytest
 from py_trees.common import Status
@@ -68,6 +70,32 @@ def test_select_target_cover_threshold_is_a_port():
     _tick(strict)
     tried = bb.root.get("tried_targets")["items"]
     assert tried == [1]  # object 0 counts as covered at P = 0.4 > 0.3
+
+
+def test_select_target_prefer_height_takes_the_highest_uncovered_object():
+    # Three separate boxes: tops at 4, 9 and 3 cm; object 2 "rests on" object 1, so 1 is covered.
+    boxes = [(0.0, -0.50, 0.02, 0.02, 0.04), (-0.10, -0.45, 0.02, 0.02, 0.09), (0.10, -0.45, 0.02, 0.02, 0.03)]
+    dets = [Detection(pixel_box(*b), "box", s, k) for k, (b, s) in enumerate(zip(boxes, (0.8, 0.7, 0.95), strict=True))]
+    graph = StackGraph(dets, np.array([[0, 0, 0], [0, 0, 0], [0, 0.9, 0]]))
+    picks = {}
+    for prefer in ("score", "height"):
+        ctx = context()
+        decisions: list[dict] = []
+        ctx.events.subscribe(lambda e, d, seen=decisions: seen.append(d) if e == "decision" else None)
+        attrs = {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "rule": "uncovered", "prefer": prefer}
+        node, bb = _node(SelectTarget, attrs, ctx, graph=graph, frame=frame_with_boxes(boxes))
+        assert _tick(node) == Status.SUCCESS
+        picks[prefer] = bb.root.get("target")
+        assert decisions[0]["candidates"] == ([2, 0] if prefer == "score" else [0, 2])  # 1 is never a candidate
+    assert picks == {"score": 2, "height": 0}
+    assert "top at z=0.040 m" in decisions[0]["reasons"]["0"]
+
+
+def test_select_target_rejects_an_unknown_preference():
+    assert SelectTarget.check_ports({"rule": "power", "prefer": "tallest"}, 0) == [
+        "port 'prefer': expected score or height, got 'tallest'"
+    ]
+    assert SelectTarget.check_ports({"rule": "uncovered", "prefer": "height"}, 0) == []
 
 
 def test_select_topmost_picks_the_highest_top():
@@ -234,14 +262,33 @@ def _tick(node) -> Status:
     return node.status
 
 
-def _pose_for(boxes, target_box, ctx, **extra):
+def _pose_for(boxes, target_box, ctx, clearance_m=0.01, ports=None, **extra):
+    """ComputeGraspPose on a rectangle across target_box, as wide as the box plus clearance_m per side."""
     frame = frame_with_boxes(boxes)
     x1, y1, x2, y2 = pixel_box(*target_box)
     px_per_m = 600.0 / (0.8 - target_box[4])
-    rect = GraspRect((x1 + x2) / 2, (y1 + y2) / 2, 12, (2 * target_box[2] + 0.02) * px_per_m, 0.0)
-    attrs = {"grasp": "{grasp}", "frame": "{frame}", "grasp_pose": "{pose}"}
+    rect = GraspRect((x1 + x2) / 2, (y1 + y2) / 2, 12, (2 * target_box[2] + 2 * clearance_m) * px_per_m, 0.0)
+    attrs = {"grasp": "{grasp}", "frame": "{frame}", "grasp_pose": "{pose}", **(ports or {})}
     node, bb = _node(ComputeGraspPose, attrs, ctx, grasp=rect, frame=frame, **extra)
     return _tick(node), bb.root.get("pose", None), node
+
+
+def test_compute_grasp_pose_widens_a_rectangle_that_is_too_narrow_only_when_asked():
+    target = (0.10, -0.45, 0.02, 0.02, 0.06)  # 40 mm wide; the rectangle spans exactly that, no clearance
+    status, _, node = _pose_for([target], target, context(), clearance_m=0.0)
+    assert status == Status.FAILURE and "fingers would land on something" in node.feedback_message
+    status, pose, node = _pose_for([target], target, context(), clearance_m=0.0, ports={"widen": "0.025"})
+    widened = re.search(r"widened from 40 to (\d+) mm", node.feedback_message)
+    assert status == Status.SUCCESS and widened, node.feedback_message
+    assert 50 <= int(widened.group(1)) <= 65  # just wide enough for the pads to clear the box's sides
+    assert pose.position[2] == pytest.approx(0.06 - 0.02, abs=0.002)  # the usual depth: pads beside the box
+
+
+def test_compute_grasp_pose_does_not_widen_onto_a_neighbour():
+    # A taller box 8 mm beside the target along the closing axis: no wider opening keeps a pad off it.
+    target, neighbour = (0.10, -0.45, 0.02, 0.02, 0.06), (0.148, -0.45, 0.02, 0.02, 0.08)
+    status, _, node = _pose_for([target, neighbour], target, context(), clearance_m=0.0, ports={"widen": "0.025"})
+    assert status == Status.FAILURE and "fingers would land on something 0.0" in node.feedback_message
 
 
 def test_compute_grasp_pose_keeps_the_pads_above_a_neighbour_in_their_closing_sweep():
@@ -259,8 +306,10 @@ def test_compute_grasp_pose_grasps_shallow_when_the_target_rests_on_something():
     ctx = context()
     status, deep, _ = _pose_for([target], target, ctx)
     assert status == Status.SUCCESS and deep.position[2] == pytest.approx(0.06 - 0.02, abs=0.002)
-    graph = StackGraph([Detection(pixel_box(*target), "box", 1.0, 0), Detection((0, 0, 5, 5), "box", 1.0, 1)],
-                       np.array([[0.0, 0.9], [0.0, 0.0]]))
+    graph = StackGraph(
+        [Detection(pixel_box(*target), "box", 1.0, 0), Detection((0, 0, 5, 5), "box", 1.0, 1)],
+        np.array([[0.0, 0.9], [0.0, 0.0]]),
+    )
     status, shallow, node = _pose_for([target], target, ctx, graph=graph, target=0)
     assert status == Status.SUCCESS and "shallow" in node.feedback_message
     # The pads overlap the object's side by the minimum only (15 mm), so they stay clear of its support.
@@ -289,7 +338,9 @@ def test_detect_stack_passes_its_score_threshold_to_the_network():
     fake = _ScoredGrrn()
     ctx.models._models[("GrRN", str(weights_path("grrn-twin-small.safetensors")))] = fake
     node, bb = _node(
-        DetectStack, {"frame": "{frame}", "graph": "{graph}", "score_threshold": "0.3"}, ctx,
+        DetectStack,
+        {"frame": "{frame}", "graph": "{graph}", "score_threshold": "0.3"},
+        ctx,
         frame=frame_with_boxes(BOXES),
     )
     assert _tick(node) == Status.SUCCESS
@@ -314,7 +365,9 @@ def test_detect_stack_merges_duplicates_only_when_its_port_says(duplicate_iou, o
     ctx = context()
     ctx.models._models[("GrRN", str(weights_path("grrn-twin-small.safetensors")))] = _TwiceSeenGrrn()
     node, bb = _node(
-        DetectStack, {"frame": "{frame}", "graph": "{graph}", "duplicate_iou": duplicate_iou}, ctx,
+        DetectStack,
+        {"frame": "{frame}", "graph": "{graph}", "duplicate_iou": duplicate_iou},
+        ctx,
         frame=frame_with_boxes(BOXES),
     )
     assert _tick(node) == Status.SUCCESS
@@ -328,3 +381,9 @@ def test_detect_stack_rejects_a_duplicate_iou_outside_0_1():
         "port 'duplicate_iou': expected a value in (0, 1], got 1.5"
     ]
     assert DetectStack.check_ports({"duplicate_iou": 0.8}, 0) == []
+
+
+def test_compute_grasp_pose_rejects_a_negative_or_huge_widening():
+    problems = ComputeGraspPose.check_ports({"widen": -0.01}, 0)
+    assert problems == ["port 'widen': expected metres in [0, 0.085], got -0.01"]
+    assert ComputeGraspPose.check_ports({"widen": 0.025}, 0) == []
