@@ -32,7 +32,7 @@ WIDEN_STEP_M = 0.005  # opening increments when a rectangle is widened to fit (s
 @dataclass(frozen=True)
 class GraspPose3D:
     ok: bool
-    reason: str
+    reason: str  # why it does not fit; "ok", or how it was made to fit, when it does
     pose: Pose | None = None
     center: tuple[float, float, float] = (0.0, 0.0, 0.0)
     yaw_rad: float = 0.0
@@ -125,7 +125,7 @@ def grasp_pose_from_rect(
     for wider_opening in (float(o) for o in tries if o > opening):
         wider = _fit(top, axis, wider_opening, cloud, gripper, shallow)
         if wider.ok:
-            reason = f"ok (opening widened from {opening * 1000:.0f} to {wider_opening * 1000:.0f} mm)"
+            reason = f"opening widened from {opening * 1000:.0f} to {wider_opening * 1000:.0f} mm"
             return replace(wider, reason=reason)
     return first
 

@@ -117,6 +117,6 @@ class ComputeGraspPose(Node):
         self.feedback_message = (
             f"grasp at ({g.center[0]:.3f}, {g.center[1]:.3f}, {g.center[2]:.3f}) yaw {g.yaw_rad:.2f}"
             + (" (shallow: the target rests on another object)" if shallow else "")
-            + (f"; {g.reason[4:-1]}" if g.reason.startswith("ok (") else "")
+            + ("" if g.reason == "ok" else f"; {g.reason}")
         )
         return Status.SUCCESS
