@@ -117,13 +117,19 @@ def grasp_pose_from_rect(
             False, f"needs an opening of {opening * 1000:.0f} mm > {gripper.max_opening_m * 1000:.0f} mm"
         )
     cloud = points_in_base(frame) if cloud is None else cloud
-    first = _fit(top, axis, opening, cloud, gripper, shallow)
+    # The points in the band the pads travel along (as wide as a pad, across the closing axis), with
+    # their distance from the centre along it: the same for every opening tried below.
+    rel = cloud[:, :2] - top[:2]
+    side = np.array([-axis[1], axis[0]])
+    band = np.abs(rel @ side) <= gripper.pad_width_m / 2 + 0.002
+    along, band_z = rel[band] @ axis[:2], cloud[band, 2]
+    first = _fit(top, axis, opening, along, band_z, gripper, shallow)
     if first.ok or widen_m <= 0:
         return first
     widest = min(opening + widen_m, gripper.max_opening_m)
     tries = list(np.arange(opening + WIDEN_STEP_M, widest, WIDEN_STEP_M)) + [widest]
     for wider_opening in (float(o) for o in tries if o > opening):
-        wider = _fit(top, axis, wider_opening, cloud, gripper, shallow)
+        wider = _fit(top, axis, wider_opening, along, band_z, gripper, shallow)
         if wider.ok:
             reason = f"opening widened from {opening * 1000:.0f} to {wider_opening * 1000:.0f} mm"
             return replace(wider, reason=reason)
@@ -131,13 +137,17 @@ def grasp_pose_from_rect(
 
 
 def _fit(
-    top: np.ndarray, axis: np.ndarray, opening: float, cloud: np.ndarray, gripper: GripperGeometry, shallow: bool
+    top: np.ndarray,
+    axis: np.ndarray,
+    opening: float,
+    along: np.ndarray,
+    band_z: np.ndarray,
+    gripper: GripperGeometry,
+    shallow: bool,
 ) -> GraspPose3D:
-    """The pose for this centre, closing axis and opening, or why the fingers cannot go down there."""
-    side = np.array([-axis[1], axis[0], 0.0])
+    """The pose for this centre, closing axis and opening, or why the fingers cannot go down there.
+    `along`, `band_z`: the pads' band's points, their signed distance along the axis and their height."""
     floor = -np.inf
-    rel = cloud[:, :2] - top[:2]
-    along, across = rel @ axis[:2], np.abs(rel @ side[:2]) <= gripper.pad_width_m / 2 + 0.002
     # Under each finger, and in the space its pad sweeps while closing onto the object (from the open
     # pad's outer face in to a few mm outside the object's side, which lies `clearance` inside the
     # rectangle's end): a neighbour reaching in there would be pinched too, so the pads stay above it.
@@ -145,11 +155,11 @@ def _fit(
     outer = opening / 2 + gripper.pad_thickness_m + 0.002
     for sign in (-1.0, 1.0):
         d = sign * along
-        under = cloud[(d >= inner) & (d <= outer) & across]
+        under = band_z[(d >= inner) & (d <= outer)]
         if under.size:
             # The k-th highest point, less the depth noise: a few noisy pixels are no obstacle, but a
             # neighbour's thin rim (a small share of the region's points) still is.
-            z = np.sort(under[:, 2])
+            z = np.sort(under)
             floor = max(floor, float(z[-min(FLOOR_RANK, len(z))]) - DEPTH_NOISE_ALLOWANCE_M)
     floor = max(floor, 0.0)  # the table
     depth = gripper.min_pad_overlap_m - gripper.pad_below_ee_m if shallow else GRASP_DEPTH_M
