@@ -3,8 +3,10 @@
      whom, CSL-YOLO the grasp rectangles. Among the objects nothing rests on, the highest in the depth
      image goes first (what lies on top is the least likely to carry something GrRN missed), and a
      rectangle too narrow for its object is widened by up to 25 mm until the pads clear it (CSL-YOLO's
-     widths run short). Recoveries: another grasp, then another uncovered object; a failed verification
-     re-perceives; at most 24 rounds, then FAILURE. Needs the shipped weights. -->
+     widths run short). CSL-YOLO's rectangles are kept down to objectness 0.1: at the default 0.25 many
+     uncovered objects had no rectangle at all, and each rectangle still has to pass the depth checks of
+     ComputeGraspPose before the arm moves. Recoveries: another grasp, then another uncovered object; a
+     failed verification re-perceives; at most 24 rounds, then FAILURE. Needs the shipped weights. -->
 <root BTCPP_format="4" main_tree_to_execute="Unstack">
   <include path="pick.xml"/>
 
@@ -18,7 +20,7 @@
         <Fallback>
           <IsPileCleared graph="{graph}"/>
           <Sequence name="PickOne">
-            <DetectGrasps source="csl_yolo" frame="{frame}" grasps="{grasps}"/>
+            <DetectGrasps source="csl_yolo" conf_threshold="0.1" frame="{frame}" grasps="{grasps}"/>
             <Fallback>
               <Sequence>
                 <SubTree ID="PlanSecurePick" _autoremap="true"/>
@@ -67,6 +69,7 @@
       <input_port name="frame" type="RGBDFrame">the frame to detect grasps in</input_port>
       <input_port name="source" type="str" default="csl_yolo">csl_yolo | ground_truth</input_port>
       <input_port name="weights" type="str" default="csl-yolo-twin.safetensors">CSL-YOLO weights file</input_port>
+      <input_port name="conf_threshold" type="float" default="0.25">csl_yolo only: keep rectangles whose objectness is above this</input_port>
       <input_port name="uncovered_only" type="bool" default="false">ground_truth only: just the grasps on objects nothing rests on (a perfect secure-grasp detector: the oracle's upper bound)</input_port>
       <output_port name="grasps" type="GraspRects">list of GraspRect, best first</output_port>
       <description>Detect grasp rectangles (x, y, h, w, θ). source=csl_yolo runs CSL-YOLO on the colour image; source=ground_truth uses the twin's geometric grasps (oracle baseline, twin only).</description>

@@ -64,6 +64,7 @@
       <input_port name="frame" type="RGBDFrame">the frame to detect grasps in</input_port>
       <input_port name="source" type="str" default="csl_yolo">csl_yolo | ground_truth</input_port>
       <input_port name="weights" type="str" default="csl-yolo-twin.safetensors">CSL-YOLO weights file</input_port>
+      <input_port name="conf_threshold" type="float" default="0.25">csl_yolo only: keep rectangles whose objectness is above this</input_port>
       <input_port name="uncovered_only" type="bool" default="false">ground_truth only: just the grasps on objects nothing rests on (a perfect secure-grasp detector: the oracle's upper bound)</input_port>
       <output_port name="grasps" type="GraspRects">list of GraspRect, best first</output_port>
       <description>Detect grasp rectangles (x, y, h, w, θ). source=csl_yolo runs CSL-YOLO on the colour image; source=ground_truth uses the twin's geometric grasps (oracle baseline, twin only).</description>

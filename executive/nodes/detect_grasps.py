@@ -23,6 +23,12 @@ class DetectGrasps(Node):
         InputPort("source", str, default="csl_yolo", description="csl_yolo | ground_truth"),
         InputPort("weights", str, default=str(DEFAULT_CSL_YOLO_WEIGHTS.name), description="CSL-YOLO weights file"),
         InputPort(
+            "conf_threshold",
+            float,
+            default=0.25,
+            description="csl_yolo only: keep rectangles whose objectness is above this",
+        ),
+        InputPort(
             "uncovered_only",
             bool,
             default=False,
@@ -34,10 +40,14 @@ class DetectGrasps(Node):
 
     @classmethod
     def check_ports(cls, values: dict, children: int) -> list[str]:
+        problems = []
         source = values.get("source", "csl_yolo")
         if isinstance(source, str) and source not in SOURCES:
-            return [f"port 'source': expected one of {', '.join(SOURCES)}, got '{source}'"]
-        return []
+            problems.append(f"port 'source': expected one of {', '.join(SOURCES)}, got '{source}'")
+        conf = values.get("conf_threshold", 0.25)
+        if isinstance(conf, float) and not 0.0 <= conf < 1.0:
+            problems.append(f"port 'conf_threshold': expected a value in [0, 1), got {conf}")
+        return problems
 
     def setup(self, **kwargs) -> None:
         if self.context.recorded is not None:
@@ -55,7 +65,8 @@ class DetectGrasps(Node):
         elif self.get_input("source") == "ground_truth":
             grasps = self.context.ground_truth.ground_truth_grasps(uncovered_only=self.get_input("uncovered_only"))
         else:
-            grasps = self.context.models.csl_yolo(weights_path(self.get_input("weights"))).predict(frame.color)
+            model = self.context.models.csl_yolo(weights_path(self.get_input("weights")))
+            grasps = model.predict(frame.color, conf_threshold=self.get_input("conf_threshold"))
         grasps = sorted(grasps, key=lambda g: -g.score)
         self.set_output("grasps", grasps)
         self.context.events.emit("grasps", grasps=grasps, node=self.name)

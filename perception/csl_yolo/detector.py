@@ -53,14 +53,18 @@ class GraspDetector:
             raise ValueError(f"rgb must be at least 8×8 pixels, got {rgb.shape[1]}×{rgb.shape[0]}")
 
     @torch.inference_mode()
-    def predict(self, rgb: np.ndarray) -> list[GraspRect]:
-        """Grasp rectangles in full-image pixels, sorted by score (highest first), after rotated NMS."""
+    def predict(self, rgb: np.ndarray, conf_threshold: float | None = None) -> list[GraspRect]:
+        """Grasp rectangles in full-image pixels, sorted by score (highest first), after rotated NMS.
+        Rectangles scoring ≤ conf_threshold (the detector's own when None) are dropped before the NMS."""
         self.check_image(rgb)
+        threshold = self.conf_threshold if conf_threshold is None else float(conf_threshold)
+        if not 0.0 <= threshold < 1.0:
+            raise ValueError(f"conf_threshold must be in [0, 1), got {threshold}")
         img, lb = letterbox(rgb, self.img_size)
         x = torch.from_numpy(np.ascontiguousarray(img.transpose(2, 0, 1))).unsqueeze(0).float().div_(255.0)
         boxes, obj, ang = self.model.decode(self.model(x))
         scores = obj[0].sigmoid()
-        keep = torch.nonzero(scores > self.conf_threshold).flatten()
+        keep = torch.nonzero(scores > threshold).flatten()
         if keep.numel() == 0:
             return []
         if keep.numel() > self.pre_nms:

@@ -348,6 +348,43 @@ def test_detect_stack_passes_its_score_threshold_to_the_network():
     assert [d.score for d in bb.root.get("graph").detections] == [0.9, 0.4]  # 0.4 survives a 0.3 threshold
 
 
+class _ScoredCslYolo:
+    """Stands in for CSL-YOLO: three rectangles scoring 0.9, 0.2 and 0.05; records the thresholds asked for."""
+
+    def __init__(self):
+        self.thresholds = []
+
+    def predict(self, rgb, conf_threshold=None):
+        self.thresholds.append(conf_threshold)
+        t = 0.25 if conf_threshold is None else conf_threshold
+        rects = [GraspRect(100.0 + 40 * k, 120.0, 20.0, 60.0, 0.0, s) for k, s in enumerate((0.9, 0.2, 0.05))]
+        return [r for r in rects if r.score > t]
+
+
+@pytest.mark.parametrize(("ports", "scores"), [({}, [0.9]), ({"conf_threshold": "0.1"}, [0.9, 0.2])])
+def test_detect_grasps_passes_its_confidence_threshold_to_the_network(ports, scores):
+    from executive.nodes.detect_grasps import DetectGrasps
+    from executive.nodes.detect_stack import weights_path
+
+    ctx = context()
+    fake = _ScoredCslYolo()
+    ctx.models._models[("CSL-YOLO", str(weights_path("csl-yolo-twin.safetensors")))] = fake
+    ports = {"frame": "{frame}", "grasps": "{grasps}", **ports}
+    node, bb = _node(DetectGrasps, ports, ctx, frame=frame_with_boxes(BOXES))
+    assert _tick(node) == Status.SUCCESS
+    assert fake.thresholds == [float(ports.get("conf_threshold", "0.25"))]
+    assert [g.score for g in bb.root.get("grasps")] == scores
+
+
+def test_detect_grasps_rejects_a_confidence_threshold_outside_0_1():
+    from executive.nodes.detect_grasps import DetectGrasps
+
+    assert DetectGrasps.check_ports({"conf_threshold": 1.0}, 0) == [
+        "port 'conf_threshold': expected a value in [0, 1), got 1.0"
+    ]
+    assert DetectGrasps.check_ports({"conf_threshold": 0.1}, 0) == []
+
+
 class _TwiceSeenGrrn:
     """Stands in for GrRN reporting one object twice, the first copy "resting on" the second."""
 

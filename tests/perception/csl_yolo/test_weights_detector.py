@@ -133,3 +133,16 @@ def test_predict_returns_sorted_rectangles_in_image_pixels(weights):
 def test_detector_rejects_bad_thresholds(weights):
     with pytest.raises(ValueError, match="conf_threshold"):
         GraspDetector.load(weights[0], conf_threshold=1.5)
+
+
+def test_predict_threshold_overrides_the_detectors_own(weights):
+    det = GraspDetector.load(weights[0], conf_threshold=0.0, max_det=50)
+    rgb = np.random.default_rng(1).integers(0, 255, (96, 128, 3), dtype=np.uint8)
+    everything = det.predict(rgb)
+    cut = float(np.median([r.score for r in everything]))
+    fewer = det.predict(rgb, conf_threshold=cut)
+    assert 0 < len(fewer) < len(everything)
+    assert all(r.score > cut for r in fewer)
+    assert det.predict(rgb) == everything  # the override does not stick
+    with pytest.raises(ValueError, match="conf_threshold"):
+        det.predict(rgb, conf_threshold=1.0)
