@@ -64,7 +64,8 @@ class RunRecorder:
         self._perceived_this_tick = False
         self.current_tick = 0  # the tick being run (events during a tick belong to it)
         self._pending: dict[str, Any] = {}
-        self._last_target: int | None = None
+        self._grasp: dict[str, Any] = {}  # the target and grasp last chosen: what the next approach picks
+        self._pick: dict[str, Any] = {}  # the same, frozen when the approach starts
         ctx.events.subscribe(self.on_event)
 
     def now_ns(self) -> int:
@@ -83,6 +84,8 @@ class RunRecorder:
         elif event == "decision":
             if data.get("kind") == "target":
                 self._pending["target"] = data.get("chosen")
+                chosen, labels = data.get("chosen"), data.get("objects") or []
+                self._grasp = {"target_label": labels[chosen] if chosen is not None and chosen < len(labels) else None}
             elif data.get("kind") == "grasp":
                 self._pending["chosen_grasp"] = data.get("chosen")
             if self.logger:
@@ -94,9 +97,14 @@ class RunRecorder:
                     [data.get("scores", {})],
                     data.get("reasons", {}),
                 )
+        elif event == "grasp_pose":
+            self._grasp.update(
+                shallow=bool(data["shallow"]), widened=bool(data["widened"]), opening_m=float(data["opening_m"])
+            )
         elif event == "segment_started":
             if data["segment"] == "approach":
                 self.picks += 1
+                self._pick = dict(self._grasp)
                 if self.monitor is not None:
                     self.monitor.begin(None)
             if self.logger:
@@ -117,7 +125,11 @@ class RunRecorder:
             record = self.monitor.end()
             if record is not None:
                 self.pick_records.append(
-                    {"insecure": record.insecure, "disturbed": {str(k): v for k, v in record.disturbed.items()}}
+                    {
+                        "insecure": record.insecure,
+                        "disturbed": {str(k): v for k, v in record.disturbed.items()},
+                        **self._pick,
+                    }
                 )
                 if record.insecure and self.logger:
                     self.logger.log(self.now_ns(), "warning", f"insecure pick: objects disturbed {record.disturbed}")

@@ -85,7 +85,30 @@ def aggregate(records: list[dict]) -> dict:
         "insecure_picks_on_piles_with_secure_order": sum(
             r["insecure_picks"] for r in records if r["secure_order_exists"]
         ),
+        "insecure_by_grasp": insecure_by_grasp([p for r in records for p in r.get("pick_records", [])]),
     }
+
+
+GRASP_KINDS = ("widened", "shallow", "as_detected")
+
+
+def grasp_kind(pick: dict) -> str | None:
+    """widened (the rectangle was opened wider to fit), shallow (the target rests on something, so the
+    pads closed high), as_detected (neither), or None for a pick whose grasp was not recorded."""
+    if "widened" not in pick:
+        return None
+    return "widened" if pick["widened"] else "shallow" if pick.get("shallow") else "as_detected"
+
+
+def insecure_by_grasp(picks: list[dict]) -> dict[str, list[int]]:
+    """{kind: [insecure picks, picks]} for each kind of grasp, to show which kinds disturb the pile."""
+    counts = {kind: [0, 0] for kind in GRASP_KINDS}
+    for pick in picks:
+        kind = grasp_kind(pick)
+        if kind is not None:
+            counts[kind][0] += int(pick["insecure"])
+            counts[kind][1] += 1
+    return counts
 
 
 def run(args) -> int:

@@ -25,7 +25,23 @@ def markdown_table(result: dict) -> str:
             f"{a['failed_grasps']}/{a['picks']} ({a['failed_grasp_rate']:.1%}) | {a['retries']} | {a['ticks']} | "
             f"{(a['sim_s_per_object'] or 0):.1f} | {(a['wall_s_per_object'] or 0):.1f} |"
         )
+    rows += [
+        "",
+        "Insecure picks by the kind of grasp (widened: the rectangle opened wider to fit; shallow: the target rests "
+        "on something, so the pads closed high; as detected: neither):",
+        "",
+        "| tree | widened | shallow | as detected |",
+        "|---|---|---|---|",
+    ]
+    for tree, a in result["trees"].items():
+        kinds = a.get("insecure_by_grasp", {})
+        cells = [_ratio(*kinds.get(k, (0, 0))) for k in ("widened", "shallow", "as_detected")]
+        rows.append(f"| `{Path(tree).name}` | " + " | ".join(cells) + " |")
     return "\n".join(rows) + "\n"
+
+
+def _ratio(insecure: int, picks: int) -> str:
+    return f"{insecure}/{picks} ({insecure / picks:.1%})" if picks else "0/0"
 
 
 def write_report(out: Path, records: list[dict], result: dict) -> None:

@@ -114,6 +114,11 @@ class ComputeGraspPose(Node):
             return Status.FAILURE
         self.set_output("grasp_pose", g.pose)
         self.set_output("opening", g.opening_m)
+        # The kind of grasp travels with the pick into the run's records, so a benchmark can tell which
+        # kinds disturb the pile.
+        self.context.events.emit(
+            "grasp_pose", shallow=shallow, widened=g.reason != "ok", opening_m=g.opening_m, node=self.name
+        )
         self.feedback_message = (
             f"grasp at ({g.center[0]:.3f}, {g.center[1]:.3f}, {g.center[2]:.3f}) yaw {g.yaw_rad:.2f}"
             + (" (shallow: the target rests on another object)" if shallow else "")

@@ -277,10 +277,16 @@ def test_compute_grasp_pose_widens_a_rectangle_that_is_too_narrow_only_when_aske
     target = (0.10, -0.45, 0.02, 0.02, 0.06)  # 40 mm wide; the rectangle spans exactly that, no clearance
     status, _, node = _pose_for([target], target, context(), clearance_m=0.0)
     assert status == Status.FAILURE and "fingers would land on something" in node.feedback_message
-    status, pose, node = _pose_for([target], target, context(), clearance_m=0.0, ports={"widen": "0.025"})
+    ctx = context()
+    events = []
+    ctx.events.subscribe(lambda event, data: events.append((event, data)))
+    status, pose, node = _pose_for([target], target, ctx, clearance_m=0.0, ports={"widen": "0.025"})
     widened = re.search(r"widened from 40 to (\d+) mm", node.feedback_message)
     assert status == Status.SUCCESS and widened, node.feedback_message
     assert 50 <= int(widened.group(1)) <= 65  # just wide enough for the pads to clear the box's sides
+    grasp_events = [data for event, data in events if event == "grasp_pose"]
+    assert len(grasp_events) == 1 and grasp_events[0]["widened"] and not grasp_events[0]["shallow"]
+    assert grasp_events[0]["opening_m"] == pytest.approx(int(widened.group(1)) / 1000, abs=0.001)
     assert pose.position[2] == pytest.approx(0.06 - 0.02, abs=0.002)  # the usual depth: pads beside the box
 
 
