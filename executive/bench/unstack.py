@@ -18,7 +18,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from executive.bench.unstack_report import piles_without
+from executive.bench.unstack_report import GRASP_KINDS, piles_without
 from executive.commands.options import parse_range, positive, writable_dir
 from executive.errors import UsageError
 
@@ -87,9 +87,6 @@ def aggregate(records: list[dict]) -> dict:
         ),
         "insecure_by_grasp": insecure_by_grasp([p for r in records for p in r.get("pick_records", [])]),
     }
-
-
-GRASP_KINDS = ("widened", "shallow", "as_detected")
 
 
 def grasp_kind(pick: dict) -> str | None:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+GRASP_KINDS = ("widened", "shallow", "as_detected")  # how a pick's grasp was made (bench.unstack.grasp_kind)
+
 
 def piles_without(n: int) -> str:
     """'1 pile has none' / '3 piles have none': how many piles admit no secure order."""
@@ -35,7 +37,7 @@ def markdown_table(result: dict) -> str:
     ]
     for tree, a in result["trees"].items():
         kinds = a.get("insecure_by_grasp", {})
-        cells = [_ratio(*kinds.get(k, (0, 0))) for k in ("widened", "shallow", "as_detected")]
+        cells = [_ratio(*kinds.get(k, (0, 0))) for k in GRASP_KINDS]
         rows.append(f"| `{Path(tree).name}` | " + " | ".join(cells) + " |")
     return "\n".join(rows) + "\n"
 
