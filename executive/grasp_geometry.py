@@ -39,6 +39,7 @@ class GraspPose3D:
     opening_m: float = 0.0
     top_z: float = 0.0
     floor_z: float = 0.0
+    widened: bool = False  # it fits only with a wider opening than the rectangle's
 
 
 def points_in_base(frame: RGBDFrame, stride: int = 2) -> np.ndarray:
@@ -132,7 +133,7 @@ def grasp_pose_from_rect(
         wider = _fit(top, axis, wider_opening, along, band_z, gripper, shallow)
         if wider.ok:
             reason = f"opening widened from {opening * 1000:.0f} to {wider_opening * 1000:.0f} mm"
-            return replace(wider, reason=reason)
+            return replace(wider, reason=reason, widened=True)
     return first
 
 

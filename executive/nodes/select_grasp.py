@@ -117,7 +117,7 @@ class ComputeGraspPose(Node):
         # The kind of grasp travels with the pick into the run's records, so a benchmark can tell which
         # kinds disturb the pile.
         self.context.events.emit(
-            "grasp_pose", shallow=shallow, widened=g.reason != "ok", opening_m=g.opening_m, node=self.name
+            "grasp_pose", shallow=shallow, widened=g.widened, opening_m=g.opening_m, node=self.name
         )
         self.feedback_message = (
             f"grasp at ({g.center[0]:.3f}, {g.center[1]:.3f}, {g.center[2]:.3f}) yaw {g.yaw_rad:.2f}"

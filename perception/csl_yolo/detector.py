@@ -18,11 +18,16 @@ from perception.csl_yolo.weights import load_weights
 from perception.types import GraspRect, wrap_angle_deg
 
 
+def _check_conf(threshold: float) -> float:
+    if not 0.0 <= threshold < 1.0:
+        raise ValueError(f"conf_threshold must be in [0, 1), got {threshold}")
+    return threshold
+
+
 class GraspDetector:
     def __init__(self, model: CslYolo, card: dict | None = None, conf_threshold: float = 0.25,
                  iou_threshold: float = 0.4, max_det: int = 100, pre_nms: int = 1000):
-        if not 0.0 <= conf_threshold < 1.0:
-            raise ValueError(f"conf_threshold must be in [0, 1), got {conf_threshold}")
+        _check_conf(conf_threshold)
         if not 0.0 < iou_threshold <= 1.0:
             raise ValueError(f"iou_threshold must be in (0, 1], got {iou_threshold}")
         self.model = model.eval()
@@ -57,9 +62,7 @@ class GraspDetector:
         """Grasp rectangles in full-image pixels, sorted by score (highest first), after rotated NMS.
         Rectangles scoring ≤ conf_threshold (the detector's own when None) are dropped before the NMS."""
         self.check_image(rgb)
-        threshold = self.conf_threshold if conf_threshold is None else float(conf_threshold)
-        if not 0.0 <= threshold < 1.0:
-            raise ValueError(f"conf_threshold must be in [0, 1), got {threshold}")
+        threshold = self.conf_threshold if conf_threshold is None else _check_conf(float(conf_threshold))
         img, lb = letterbox(rgb, self.img_size)
         x = torch.from_numpy(np.ascontiguousarray(img.transpose(2, 0, 1))).unsqueeze(0).float().div_(255.0)
         boxes, obj, ang = self.model.decode(self.model(x))
