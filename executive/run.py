@@ -128,6 +128,8 @@ class RunRecorder:
                     {
                         "insecure": record.insecure,
                         "disturbed": {str(k): v for k, v in record.disturbed.items()},
+                        "picked_label": record.picked_label,
+                        "resting_on_picked": record.resting_on_picked,
                         **self._pick,
                     }
                 )

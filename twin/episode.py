@@ -42,6 +42,11 @@ def disturbed_too_much(move_m: float, tilt_rad: float) -> bool:
 class PickRecord:
     target_index: int | None
     disturbed: dict[int, tuple[float, float]] = field(default_factory=dict)  # index → (move m, tilt rad)
+    # Ground truth when the approach began: the objects resting on the one the fingers pinched. Not
+    # empty means the policy picked a covered object (a perception or choice mistake), as opposed to
+    # a free object whose removal or approach disturbed a neighbour.
+    resting_on_picked: list[int] = field(default_factory=list)
+    picked_label: str | None = None
 
     @property
     def insecure(self) -> bool:
@@ -69,6 +74,7 @@ class PickMonitor:
         self.hand_shut = hand_shut
         self._picked: int | None = None
         self._start: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._resting_on: dict[int, list[int]] = {}  # object index → indices resting on it, at begin
         self._record: PickRecord | None = None
 
     @property
@@ -80,7 +86,12 @@ class PickMonitor:
         self._record = PickRecord(target_index)
         self._picked = None
         # Only the pile is watched: objects in (or dropped near) the tray are done with.
-        self._start = {o.index: self.world.pose(o.body) for o in self.pile_objects()}
+        pile = list(self.pile_objects())
+        self._start = {o.index: self.world.pose(o.body) for o in pile}
+        adjacency = support_adjacency(self.world.client, [o.body for o in pile]) if pile else np.zeros((0, 0))
+        self._resting_on = {
+            lower.index: [pile[i].index for i in np.nonzero(adjacency[:, j])[0]] for j, lower in enumerate(pile)
+        }
 
     def _fingers_touching(self, body: int) -> int:
         kw = {"physicsClientId": self.world.client}
@@ -112,6 +123,9 @@ class PickMonitor:
         record, self._record = self._record, None
         if record is not None:
             record.target_index = self._picked if self._picked is not None else record.target_index
+            if self._picked is not None:
+                record.resting_on_picked = list(self._resting_on.get(self._picked, []))
+                record.picked_label = next(o.spec.category for o in self.world.objects if o.index == self._picked)
         return record
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from executive.bench.unstack_report import GRASP_KINDS, piles_without
+from executive.bench.unstack_report import GRASP_KINDS, TARGET_KINDS, piles_without
 from executive.commands.options import parse_range, positive, writable_dir
 from executive.errors import UsageError
 
@@ -86,6 +86,7 @@ def aggregate(records: list[dict]) -> dict:
             r["insecure_picks"] for r in records if r["secure_order_exists"]
         ),
         "insecure_by_grasp": insecure_by_grasp([p for r in records for p in r.get("pick_records", [])]),
+        "insecure_by_target": insecure_by_target([p for r in records for p in r.get("pick_records", [])]),
     }
 
 
@@ -105,6 +106,21 @@ def insecure_by_grasp(picks: list[dict]) -> dict[str, list[int]]:
         if kind is not None:
             counts[kind][0] += int(pick["insecure"])
             counts[kind][1] += 1
+    return counts
+
+
+def insecure_by_target(picks: list[dict]) -> dict[str, list[int]]:
+    """{"covered": [insecure, picks], "free": [...]}: picks of an object that something rested on (ground
+    truth when the approach began: the policy chose, or grasped, a covered object) against picks of a
+    free object (what moved was pushed, dragged or lost its support). Picks whose fingers pinched no
+    object are in neither."""
+    counts = {kind: [0, 0] for kind in TARGET_KINDS}
+    for pick in picks:
+        if pick.get("picked_label") is None:
+            continue
+        kind = "covered" if pick.get("resting_on_picked") else "free"
+        counts[kind][0] += int(pick["insecure"])
+        counts[kind][1] += 1
     return counts
 
 

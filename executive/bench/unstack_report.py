@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 GRASP_KINDS = ("widened", "shallow", "as_detected")  # how a pick's grasp was made (bench.unstack.grasp_kind)
+TARGET_KINDS = ("covered", "free")  # whether something rested on the picked object (bench.unstack.insecure_by_target)
 
 
 def piles_without(n: int) -> str:
@@ -38,6 +39,19 @@ def markdown_table(result: dict) -> str:
     for tree, a in result["trees"].items():
         kinds = a.get("insecure_by_grasp", {})
         cells = [_ratio(*kinds.get(k, (0, 0))) for k in GRASP_KINDS]
+        rows.append(f"| `{Path(tree).name}` | " + " | ".join(cells) + " |")
+    rows += [
+        "",
+        "Insecure picks by what the fingers picked (ground truth when the approach began; covered: something "
+        "rested on it, a perception or choice mistake; free: nothing did, so what moved was pushed, dragged or "
+        "lost its support):",
+        "",
+        "| tree | covered | free |",
+        "|---|---|---|",
+    ]
+    for tree, a in result["trees"].items():
+        kinds = a.get("insecure_by_target", {})
+        cells = [_ratio(*kinds.get(k, (0, 0))) for k in TARGET_KINDS]
         rows.append(f"| `{Path(tree).name}` | " + " | ".join(cells) + " |")
     return "\n".join(rows) + "\n"
 

@@ -34,6 +34,9 @@ def test_two_scene_smoke_run(tmp_path, capsys):
     assert all(0.0 < p["opening_m"] <= 0.085 for p in picks)
     assert sum(n for _, n in a["insecure_by_grasp"].values()) == len(picks)
     assert a["insecure_by_grasp"]["widened"] == [0, 0]  # the oracle tree never widens
+    assert all(isinstance(p["picked_label"], str) and isinstance(p["resting_on_picked"], list) for p in picks)
+    assert sum(n for _, n in a["insecure_by_target"].values()) == len(picks)
+    assert a["insecure_by_target"]["covered"] == [0, 0]  # the oracle picks only what nothing rests on
     assert "unstack_oracle.xml" in (out / "results.md").read_text()
     assert (out / "unstack.png").stat().st_size > 0
 
@@ -89,3 +92,26 @@ def test_insecure_picks_are_counted_by_the_kind_of_grasp():
          "ticks": 10, "sim_s_per_object": 1.0, "wall_s_per_object": 1.0, "insecure_by_grasp": counts}
     assert "| `unstack.xml` | 1/2 (50.0%) | 1/1 (100.0%) | 0/1 (0.0%) |" in markdown_table(
         {"trees": {"trees/unstack.xml": a}})
+
+
+def test_insecure_picks_are_counted_by_whether_something_rested_on_the_picked_object():
+    from executive.bench.unstack import insecure_by_target
+
+    picks = [
+        {"insecure": True, "picked_label": "book", "resting_on_picked": [3]},
+        {"insecure": False, "picked_label": "cup", "resting_on_picked": [2, 4]},
+        {"insecure": True, "picked_label": "mug", "resting_on_picked": []},
+        {"insecure": False, "picked_label": "mug", "resting_on_picked": []},
+        {"insecure": False, "picked_label": "can", "resting_on_picked": []},
+        {"insecure": True, "picked_label": None, "resting_on_picked": []},  # the fingers pinched nothing
+        {"insecure": True, "disturbed": {}},  # recorded before the field existed
+    ]
+    counts = insecure_by_target(picks)
+    assert counts == {"covered": [1, 2], "free": [1, 3]}
+    from executive.bench.unstack_report import markdown_table
+
+    a = {"episodes": 1, "cleared_rate": 1.0, "removed": 4, "objects": 4, "insecure_picks": 4, "picks": 7,
+         "insecure_pick_rate": 4 / 7, "insecure_picks_on_piles_with_secure_order": 4,
+         "piles_without_secure_order": 0, "failed_grasps": 0, "failed_grasp_rate": 0.0, "retries": 0,
+         "ticks": 10, "sim_s_per_object": 1.0, "wall_s_per_object": 1.0, "insecure_by_target": counts}
+    assert "| `unstack.xml` | 1/2 (50.0%) | 1/3 (33.3%) |" in markdown_table({"trees": {"trees/unstack.xml": a}})

@@ -77,6 +77,29 @@ def test_a_neighbour_pushed_during_a_pick_makes_it_insecure(world):
     assert record.disturbed[a.index][0] < 0.005
 
 
+@pytest.mark.parametrize("pick_lower", [True, False])
+def test_a_pick_records_what_rested_on_the_picked_object(world, pick_lower):
+    cx, cy = PILE_CENTER[0], PILE_CENTER[1]
+    # Without finger links every object counts as pinched and the lowest index is the picked one, so
+    # the order of adding picks the lower or the upper puck.
+    if pick_lower:
+        lower = _puck(world, cx, cy, 0.011)
+        upper = _puck(world, cx, cy, 0.033, radius=0.025)
+    else:
+        upper = _puck(world, cx, cy, 0.033, radius=0.025)
+        lower = _puck(world, cx, cy, 0.011)
+    world.settle(1.0)
+    monitor = PickMonitor(world, lambda: list(world.objects), finger_links=(), hand_shut=lambda: True)
+    monitor.begin()
+    monitor.observe()
+    record = monitor.end()
+    assert record.picked_label == "plate"
+    if pick_lower:
+        assert record.target_index == lower.index and record.resting_on_picked == [upper.index]
+    else:
+        assert record.target_index == upper.index and record.resting_on_picked == []
+
+
 def test_no_grasp_closes_across_a_steep_lean(monkeypatch):
     # Pile 3,300,016: a book leans 36° across two mugs. Pads closing across its lean squeeze two edges at
     # different heights; in the oracle's run it turned in the hand and fell back onto the mugs.
