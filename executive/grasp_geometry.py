@@ -27,6 +27,7 @@ SWEEP_MARGIN_M = 0.004  # the object's own side (and its depth edge pixels) lie 
 # rounding, perspective) still closes on the object.
 OPENING_TOLERANCE_M = 0.004
 WIDEN_STEP_M = 0.005  # opening increments when a rectangle is widened to fit (see grasp_pose_from_rect)
+TURN_MIN_OPENING_M = 0.02  # a turned closing axis (see grasp_pose_from_rect) is tried from this opening up
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,7 @@ class GraspPose3D:
     top_z: float = 0.0
     floor_z: float = 0.0
     widened: bool = False  # it fits only with a wider opening than the rectangle's
+    turned_deg: float | None = None  # it fits only with the closing axis turned by this much (see turns_deg)
 
 
 def points_in_base(frame: RGBDFrame, stride: int = 2) -> np.ndarray:
@@ -82,6 +84,7 @@ def grasp_pose_from_rect(
     gripper: GripperGeometry = KG2,
     shallow: bool = False,
     widen_m: float = 0.0,
+    turns_deg: tuple[float, ...] = (),
 ) -> GraspPose3D:
     """The top-down grasp pose for a rectangle, or ok=False with the reason it does not fit.
 
@@ -93,7 +96,14 @@ def grasp_pose_from_rect(
     up to this much wider (in WIDEN_STEP_M steps, never past the hand's), keeping the centre and the
     closing axis. A learned detector's widths run short of the object more often than its centres and
     angles are wrong; each wider opening is checked by the same floor rule, so what fits is clear of
-    everything under and beside the pads."""
+    everything under and beside the pads.
+
+    turns_deg: when neither fits, search the closing axes turned by these angles about the centre (0:
+    the rectangle's own axis), in order, each from TURN_MIN_OPENING_M up to the hand's opening in
+    WIDEN_STEP_M steps. The first opening whose pads clear everything is the tightest that closes on the
+    object along that axis, so the depth image, not the rectangle, gives the width. For the rectangles
+    of a detector whose centres are good but whose angles or widths are not (an axis across a
+    neighbour, a width past the hand's)."""
     k = frame.intrinsics
     if not (0 <= rect.cx < k.width and 0 <= rect.cy < k.height):
         return GraspPose3D(False, f"rectangle centre ({rect.cx:.0f}, {rect.cy:.0f}) is outside the image")
@@ -113,24 +123,45 @@ def grasp_pose_from_rect(
     if opening < 1e-4:
         return GraspPose3D(False, "degenerate rectangle (zero opening)")
     axis /= opening
+    cloud = points_in_base(frame) if cloud is None else cloud
     if opening > gripper.max_opening_m + OPENING_TOLERANCE_M:
-        return GraspPose3D(
+        first = GraspPose3D(
             False, f"needs an opening of {opening * 1000:.0f} mm > {gripper.max_opening_m * 1000:.0f} mm"
         )
-    cloud = points_in_base(frame) if cloud is None else cloud
-    # The points in the band the pads travel along (as wide as a pad, across the closing axis), with
-    # their distance from the centre along it: the same for every opening tried below.
+    else:
+        band = _pad_band(cloud, top, axis, gripper)
+        first = _fit(top, axis, opening, *band, gripper, shallow)
+        if not first.ok and widen_m > 0:
+            first = _widened(top, axis, opening, band, gripper, shallow, widen_m, first)
+    if first.ok or not turns_deg:
+        return first
+    for turn in turns_deg:
+        c, s = np.cos(np.deg2rad(turn)), np.sin(np.deg2rad(turn))
+        turned = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1], 0.0])
+        band = _pad_band(cloud, top, turned, gripper)
+        for o in np.arange(TURN_MIN_OPENING_M, gripper.max_opening_m + 1e-9, WIDEN_STEP_M):
+            fit = _fit(top, turned, float(o), *band, gripper, shallow)
+            if fit.ok:
+                reason = f"closing axis turned by {turn:g}°, opening {o * 1000:.0f} mm ({first.reason})"
+                return replace(fit, reason=reason, turned_deg=float(turn))
+    return first
+
+
+def _pad_band(cloud: np.ndarray, top: np.ndarray, axis: np.ndarray, gripper: GripperGeometry):
+    """The points in the band the pads travel along (as wide as a pad, across the closing axis): their
+    signed distance from the centre along the axis, and their height. The same for every opening."""
     rel = cloud[:, :2] - top[:2]
     side = np.array([-axis[1], axis[0]])
     band = np.abs(rel @ side) <= gripper.pad_width_m / 2 + 0.002
-    along, band_z = rel[band] @ axis[:2], cloud[band, 2]
-    first = _fit(top, axis, opening, along, band_z, gripper, shallow)
-    if first.ok or widen_m <= 0:
-        return first
+    return rel[band] @ axis[:2], cloud[band, 2]
+
+
+def _widened(top, axis, opening, band, gripper, shallow, widen_m, first: GraspPose3D) -> GraspPose3D:
+    """The rectangle's axis at openings up to widen_m wider (WIDEN_STEP_M steps), or `first` if none fits."""
     widest = min(opening + widen_m, gripper.max_opening_m)
     tries = list(np.arange(opening + WIDEN_STEP_M, widest, WIDEN_STEP_M)) + [widest]
     for wider_opening in (float(o) for o in tries if o > opening):
-        wider = _fit(top, axis, wider_opening, along, band_z, gripper, shallow)
+        wider = _fit(top, axis, wider_opening, *band, gripper, shallow)
         if wider.ok:
             reason = f"opening widened from {opening * 1000:.0f} to {wider_opening * 1000:.0f} mm"
             return replace(wider, reason=reason, widened=True)

@@ -99,7 +99,10 @@ class RunRecorder:
                 )
         elif event == "grasp_pose":
             self._grasp.update(
-                shallow=bool(data["shallow"]), widened=bool(data["widened"]), opening_m=float(data["opening_m"])
+                shallow=bool(data["shallow"]),
+                widened=bool(data["widened"]),
+                turned=bool(data.get("turned", False)),
+                opening_m=float(data["opening_m"]),
             )
         elif event == "segment_started":
             if data["segment"] == "approach":

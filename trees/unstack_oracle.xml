@@ -56,9 +56,10 @@
       <input_port name="target" type="int" default="{target}">index of the target object (optional)</input_port>
       <input_port name="support_threshold" type="float" default="0.5">P(target rests on j) above this: grasp shallow, so the pads close above what it rests on</input_port>
       <input_port name="widen" type="float" default="0.0">when the fingers would land on something, try openings up to this much wider (m)</input_port>
+      <input_port name="turns" type="list[float]" default="">when the rectangle does not fit, try closing axes turned by these angles (°, in [-90, 90])</input_port>
       <output_port name="grasp_pose" type="Pose">end-effector pose at the grasp</output_port>
       <output_port name="opening" type="float" default="{opening}">finger opening for the approach (m)</output_port>
-      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target rests on another object); with widen &gt; 0 a rectangle too narrow for the object is widened until the pads clear it. FAILURE when the grasp does not fit.</description>
+      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target rests on another object); with widen &gt; 0 a rectangle too narrow for the object is widened until the pads clear it; with turns, when the rectangle still does not fit, closing axes turned by those angles about its centre are searched, each at the narrowest opening the depth image allows. FAILURE when no grasp fits.</description>
     </Action>
     <Action ID="DetectGrasps">
       <input_port name="frame" type="RGBDFrame">the frame to detect grasps in</input_port>

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-GRASP_KINDS = ("widened", "shallow", "as_detected")  # how a pick's grasp was made (bench.unstack.grasp_kind)
+GRASP_KINDS = ("turned", "widened", "shallow", "as_detected")  # how a pick's grasp was made (bench.unstack.grasp_kind)
 TARGET_KINDS = ("covered", "free")  # whether something rested on the picked object (bench.unstack.insecure_by_target)
 
 
@@ -30,11 +30,12 @@ def markdown_table(result: dict) -> str:
         )
     rows += [
         "",
-        "Insecure picks by the kind of grasp (widened: the rectangle opened wider to fit; shallow: the target rests "
-        "on something, so the pads closed high; as detected: neither):",
+        "Insecure picks by the kind of grasp (turned: the closing axis turned from the rectangle's to fit; widened: "
+        "the rectangle opened wider to fit; shallow: the target rests on something, so the pads closed high; as "
+        "detected: none of these):",
         "",
-        "| tree | widened | shallow | as detected |",
-        "|---|---|---|---|",
+        "| tree | turned | widened | shallow | as detected |",
+        "|---|---|---|---|---|",
     ]
     for tree, a in result["trees"].items():
         kinds = a.get("insecure_by_grasp", {})

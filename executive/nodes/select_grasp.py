@@ -67,7 +67,8 @@ class ComputeGraspPose(Node):
         "Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening "
         "and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target "
         "rests on another object); with widen > 0 a rectangle too narrow for the object is widened until the pads "
-        "clear it. FAILURE when the grasp does not fit."
+        "clear it; with turns, when the rectangle still does not fit, closing axes turned by those angles about its "
+        "centre are searched, each at the narrowest opening the depth image allows. FAILURE when no grasp fits."
     )
     PORTS = (
         InputPort("grasp", GraspRect, description="the chosen rectangle"),
@@ -86,16 +87,26 @@ class ComputeGraspPose(Node):
             default=0.0,
             description="when the fingers would land on something, try openings up to this much wider (m)",
         ),
+        InputPort(
+            "turns",
+            "list[float]",
+            default="",
+            description="when the rectangle does not fit, try closing axes turned by these angles (°, in [-90, 90])",
+        ),
         OutputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
         OutputPort("opening", float, description="finger opening for the approach (m)", default="{opening}"),
     )
 
     @classmethod
     def check_ports(cls, values: dict, children: int) -> list[str]:
+        problems = []
         widen = values.get("widen", 0.0)
         if isinstance(widen, float) and not 0.0 <= widen <= KG2.max_opening_m:
-            return [f"port 'widen': expected metres in [0, {KG2.max_opening_m}], got {widen}"]
-        return []
+            problems.append(f"port 'widen': expected metres in [0, {KG2.max_opening_m}], got {widen}")
+        turns = values.get("turns", [])
+        if isinstance(turns, list) and any(not -90.0 <= t <= 90.0 for t in turns):
+            problems.append(f"port 'turns': expected angles in [-90, 90] degrees, got {turns}")
+        return problems
 
     def _rests_on_something(self) -> bool:
         if not (self.has_input("graph") and self.has_input("target")):
@@ -107,7 +118,11 @@ class ComputeGraspPose(Node):
     def update(self) -> Status:
         shallow = self._rests_on_something()
         g = grasp_pose_from_rect(
-            self.get_input("grasp"), self.get_input("frame"), shallow=shallow, widen_m=self.get_input("widen")
+            self.get_input("grasp"),
+            self.get_input("frame"),
+            shallow=shallow,
+            widen_m=self.get_input("widen"),
+            turns_deg=tuple(self.get_input("turns")),
         )
         if not g.ok:
             self.feedback_message = g.reason
@@ -117,7 +132,12 @@ class ComputeGraspPose(Node):
         # The kind of grasp travels with the pick into the run's records, so a benchmark can tell which
         # kinds disturb the pile.
         self.context.events.emit(
-            "grasp_pose", shallow=shallow, widened=g.widened, opening_m=g.opening_m, node=self.name
+            "grasp_pose",
+            shallow=shallow,
+            widened=g.widened,
+            turned=g.turned_deg is not None,
+            opening_m=g.opening_m,
+            node=self.name,
         )
         self.feedback_message = (
             f"grasp at ({g.center[0]:.3f}, {g.center[1]:.3f}, {g.center[2]:.3f}) yaw {g.yaw_rad:.2f}"

@@ -31,9 +31,11 @@ def test_two_scene_smoke_run(tmp_path, capsys):
         "unstack_oracle-3000000.mcap", "unstack_oracle-3000001.mcap"]
     picks = [p for r in records for p in r["pick_records"]]
     assert picks and all(p["widened"] is False and isinstance(p["target_label"], str) for p in picks)
+    assert all(p["turned"] is False for p in picks)
     assert all(0.0 < p["opening_m"] <= 0.085 for p in picks)
     assert sum(n for _, n in a["insecure_by_grasp"].values()) == len(picks)
     assert a["insecure_by_grasp"]["widened"] == [0, 0]  # the oracle tree never widens
+    assert a["insecure_by_grasp"]["turned"] == [0, 0]  # nor turns
     assert all(isinstance(p["picked_label"], str) and isinstance(p["resting_on_picked"], list) for p in picks)
     assert sum(n for _, n in a["insecure_by_target"].values()) == len(picks)
     assert a["insecure_by_target"]["covered"] == [0, 0]  # the oracle picks only what nothing rests on
@@ -78,6 +80,7 @@ def test_insecure_picks_are_counted_by_the_kind_of_grasp():
     from executive.bench.unstack_report import markdown_table
 
     picks = [
+        {"insecure": True, "widened": False, "turned": True, "shallow": True},  # turned wins over the rest
         {"insecure": True, "widened": True, "shallow": False},
         {"insecure": False, "widened": True, "shallow": True},  # widened wins over shallow
         {"insecure": True, "widened": False, "shallow": True},
@@ -85,12 +88,12 @@ def test_insecure_picks_are_counted_by_the_kind_of_grasp():
         {"insecure": True, "disturbed": {}},  # a pick whose grasp was not recorded counts nowhere
     ]
     counts = insecure_by_grasp(picks)
-    assert counts == {"widened": [1, 2], "shallow": [1, 1], "as_detected": [0, 1]}
+    assert counts == {"turned": [1, 1], "widened": [1, 2], "shallow": [1, 1], "as_detected": [0, 1]}
     a = {"episodes": 1, "cleared_rate": 1.0, "removed": 4, "objects": 4, "insecure_picks": 3, "picks": 5,
          "insecure_pick_rate": 0.6, "insecure_picks_on_piles_with_secure_order": 3,
          "piles_without_secure_order": 0, "failed_grasps": 0, "failed_grasp_rate": 0.0, "retries": 0,
          "ticks": 10, "sim_s_per_object": 1.0, "wall_s_per_object": 1.0, "insecure_by_grasp": counts}
-    assert "| `unstack.xml` | 1/2 (50.0%) | 1/1 (100.0%) | 0/1 (0.0%) |" in markdown_table(
+    assert "| `unstack.xml` | 1/1 (100.0%) | 1/2 (50.0%) | 1/1 (100.0%) | 0/1 (0.0%) |" in markdown_table(
         {"trees": {"trees/unstack.xml": a}})
 
 

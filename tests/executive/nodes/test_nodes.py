@@ -297,6 +297,33 @@ def test_compute_grasp_pose_does_not_widen_onto_a_neighbour():
     assert status == Status.FAILURE and "fingers would land on something 0.0" in node.feedback_message
 
 
+def test_compute_grasp_pose_turns_the_closing_axis_away_from_a_neighbour_only_when_asked():
+    # The neighbour of the test above blocks the rectangle's axis (x) at every opening; closing along y
+    # the pads land on the table beside the target.
+    target, neighbour = (0.10, -0.45, 0.02, 0.02, 0.06), (0.148, -0.45, 0.02, 0.02, 0.08)
+    ports = {"widen": "0.025", "turns": "0;90;45"}
+    status, _, node = _pose_for([target, neighbour], target, context(), clearance_m=0.0, ports={"widen": "0.025"})
+    assert status == Status.FAILURE
+    ctx = context()
+    events = []
+    ctx.events.subscribe(lambda event, data: events.append((event, data)))
+    status, pose, node = _pose_for([target, neighbour], target, ctx, clearance_m=0.0, ports=ports)
+    turned = re.search(r"turned by (-?\d+)°, opening (\d+) mm", node.feedback_message)
+    assert status == Status.SUCCESS and turned, node.feedback_message
+    assert turned.group(1) == "90"  # in the order given: at 0° no opening clears the neighbour
+    assert 45 <= int(turned.group(2)) <= 65  # the narrowest opening whose pads clear the 40 mm box
+    (grasp,) = [data for event, data in events if event == "grasp_pose"]
+    assert grasp["turned"] and not grasp["widened"]
+    closing = pose.matrix()[:3, 0]  # the end effector's +x is the closing axis
+    assert abs(closing[0]) < 0.05  # closing along y, not towards the neighbour on +x
+
+
+def test_compute_grasp_pose_finds_no_turn_for_an_object_wider_than_the_hand_every_way():
+    target = (0.10, -0.45, 0.05, 0.05, 0.06)  # 100 mm square: no axis fits the 85 mm hand
+    status, _, node = _pose_for([target], target, context(), clearance_m=0.0, ports={"turns": "0;45;90"})
+    assert status == Status.FAILURE
+
+
 def test_compute_grasp_pose_keeps_the_pads_above_a_neighbour_in_their_closing_sweep():
     # A 60 mm box on a 30 mm box that sticks out 7 mm on each side across the closing axis: outside
     # the open fingers' footprints, but inside the space the pads sweep while closing.
@@ -430,3 +457,7 @@ def test_compute_grasp_pose_rejects_a_negative_or_huge_widening():
     problems = ComputeGraspPose.check_ports({"widen": -0.01}, 0)
     assert problems == ["port 'widen': expected metres in [0, 0.085], got -0.01"]
     assert ComputeGraspPose.check_ports({"widen": 0.025}, 0) == []
+    assert ComputeGraspPose.check_ports({"turns": [90.0, 120.0]}, 0) == [
+        "port 'turns': expected angles in [-90, 90] degrees, got [90.0, 120.0]"
+    ]
+    assert ComputeGraspPose.check_ports({"turns": [-90.0, 45.0]}, 0) == []
