@@ -67,6 +67,8 @@ def select_secure_target(
     rule: str = "power",
     exclude: tuple[int, ...] = (),
     heights: list[float] | None = None,
+    rise_m: float = 0.0,
+    rise_overlap: float = 0.25,
 ) -> TargetChoice:
     """Pick an object nothing rests on.
 
@@ -78,9 +80,16 @@ def select_secure_target(
     - `heights`: each object's top (m, e.g. from the depth image). When given, ties among the candidates
       are broken by height instead of score: a missed relation (an under-trained network's usual error)
       then costs less, because what lies highest in a pile is the least likely to carry anything.
+    - `rise_m` (needs `heights`, so ranks by height too; 0: off): an object also counts as covered when
+      another detection whose box overlaps its box by more than `rise_overlap` of the smaller box has a
+      top more than rise_m higher.
+      Whatever rests on an object overlaps it seen from above and stands higher, so this catches the
+      relations the network missed, at the price of waiting for a taller neighbour to go first.
     """
     if heights is not None and len(heights) != len(detections):
         raise ValueError(f"heights: expected one per detection ({len(detections)}), got {len(heights)}")
+    if rise_m > 0 and heights is None:
+        raise ValueError("rise_m: needs the objects' heights")
     n = len(detections)
     p = np.asarray(p, dtype=np.float64).reshape(n, n)
     a = decide_edges(p, edge_threshold)
@@ -98,6 +107,8 @@ def select_secure_target(
         elif a[:, i].any() or covered_by[i] > cover_threshold:
             on_top = [k for k in range(n) if a[k, i] or p_cover[k, i] > cover_threshold]
             reasons[i] = f"covered by {on_top} (max P={covered_by[i]:.2f})"
+        elif rise_m > 0 and (above := _higher_overlapping(detections, heights, i, rise_m, rise_overlap)):
+            reasons[i] = f"under {above}: their boxes overlap it and their tops stand more than {rise_m:.3f} m higher"
         else:
             candidates.append(i)
             reasons[i] = "top of a chain" if i in tops else "uncovered"
@@ -108,6 +119,25 @@ def select_secure_target(
         for i in candidates:
             reasons[i] += f", top at z={heights[i]:.3f} m"
     return TargetChoice(ranked[0] if ranked else None, ranked, scores, reasons)
+
+
+def _higher_overlapping(
+    detections: list[Detection], heights: list[float], i: int, rise_m: float, min_overlap: float
+) -> list[int]:
+    """The detections whose boxes overlap i's by more than min_overlap of the smaller box and whose tops
+    stand more than rise_m above i's."""
+    x1, y1, x2, y2 = detections[i].box_xyxy
+    area_i = max(0.0, x2 - x1) * max(0.0, y2 - y1)
+    out = []
+    for k, d in enumerate(detections):
+        if k == i or not heights[k] > heights[i] + rise_m:
+            continue
+        a1, b1, a2, b2 = d.box_xyxy
+        inter = max(0.0, min(x2, a2) - max(x1, a1)) * max(0.0, min(y2, b2) - max(y1, b1))
+        smaller = min(area_i, max(0.0, a2 - a1) * max(0.0, b2 - b1))
+        if smaller > 0 and inter / smaller > min_overlap:
+            out.append(k)
+    return out
 
 
 @dataclass(frozen=True)

@@ -123,10 +123,11 @@
       <input_port name="cover_threshold" type="float" default="0.5">max P(k→i) for object i to count as uncovered</input_port>
       <input_port name="rule" type="str" default="power">power | uncovered</input_port>
       <input_port name="prefer" type="str" default="score">tie-break among candidates: score | height (depth image)</input_port>
+      <input_port name="rise" type="float" default="0.0">covered also when an overlapping detection's top is this much higher (m, depth; 0: off)</input_port>
       <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
       <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
       <output_port name="decision" type="any" default="{target_decision}">candidates, scores and reasons</output_port>
-      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Ties among candidates go to the higher detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). Skips objects tried on this frame.</description>
+      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Ties among candidates go to the higher detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). With rise &gt; 0 (and prefer=height), an object under a detection that overlaps its box and stands more than rise higher in the depth image counts as covered too. Skips objects tried on this frame.</description>
     </Action>
     <Action ID="SelectTopmost">
       <input_port name="graph" type="StackGraph">detections (the adjacency is ignored)</input_port>

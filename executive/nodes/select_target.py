@@ -49,7 +49,8 @@ class SelectTarget(_SelectBase):
         "rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered "
         "object; an object is covered when any P(k→i) > cover_threshold. Ties among candidates go to the higher "
         "detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). "
-        "Skips objects tried on this frame."
+        "With rise > 0 (and prefer=height), an object under a detection that overlaps its box and stands more "
+        "than rise higher in the depth image counts as covered too. Skips objects tried on this frame."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections and adjacency probabilities"),
@@ -60,6 +61,12 @@ class SelectTarget(_SelectBase):
         InputPort(
             "prefer", str, default="score", description="tie-break among candidates: score | height (depth image)"
         ),
+        InputPort(
+            "rise",
+            float,
+            default=0.0,
+            description="covered also when an overlapping detection's top is this much higher (m, depth; 0: off)",
+        ),
         *TARGET_PORTS,
         OutputPort("decision", "any", description="candidates, scores and reasons", default="{target_decision}"),
     )
@@ -67,6 +74,11 @@ class SelectTarget(_SelectBase):
     @classmethod
     def check_ports(cls, values: dict, children: int) -> list[str]:
         problems = []
+        rise = values.get("rise", 0.0)
+        if isinstance(rise, float) and not 0.0 <= rise <= 0.5:
+            problems.append(f"port 'rise': expected metres in [0, 0.5], got {rise}")
+        if isinstance(rise, float) and rise > 0 and values.get("prefer", "score") != "height":
+            problems.append("port 'rise': needs prefer=\"height\" (the tops come from the depth image)")
         rule, prefer = values.get("rule", "power"), values.get("prefer", "score")
         if isinstance(rule, str) and rule not in ("power", "uncovered"):
             problems.append(f"port 'rule': expected power or uncovered, got '{rule}'")
@@ -84,6 +96,7 @@ class SelectTarget(_SelectBase):
             rule=self.get_input("rule"),
             exclude=self._tried(frame),
             heights=object_heights(frame, graph) if self.get_input("prefer") == "height" else None,
+            rise_m=self.get_input("rise"),
         )
         decision = {
             "candidates": choice.candidates,

@@ -46,3 +46,29 @@ def test_heights_must_match_the_detections():
     dets = [Detection((0, 0, 10, 10), "box", 0.9)] * 2
     with pytest.raises(ValueError, match="one per detection"):
         select_secure_target(dets, np.zeros((2, 2)), heights=[0.1])
+
+
+def test_a_higher_overlapping_detection_covers_an_object_the_network_missed():
+    # Pile 3,300,019: a bar with a book and another bar lying across it; GrRN gave both edges P < 0.35.
+    dets = [
+        Detection((190, 283, 247, 372), "bar", 0.35),  # the low bar underneath
+        Detection((206, 294, 324, 438), "bar", 0.34),  # across it, 4 cm higher
+        Detection((500, 100, 560, 160), "cup", 0.50),  # apart, lower still
+    ]
+    heights = [0.039, 0.081, 0.030]
+    p = np.zeros((3, 3))
+    without = select_secure_target(dets, p, rule="uncovered", heights=heights)
+    assert without.candidates == [1, 0, 2]
+    with_rise = select_secure_target(dets, p, rule="uncovered", heights=heights, rise_m=0.01)
+    assert with_rise.candidates == [1, 2] and with_rise.target == 1
+    assert with_rise.reasons[0].startswith("under [1]")
+    # A neighbour that overlaps less than rise_overlap of the smaller box, or stands barely higher,
+    # does not count.
+    assert 0 in select_secure_target(dets, p, heights=heights, rise_m=0.05).candidates
+    assert 0 in select_secure_target(dets, p, heights=heights, rise_m=0.01, rise_overlap=0.9).candidates
+
+
+def test_the_rise_rule_needs_heights():
+    dets = [Detection((0, 0, 10, 10), "box", 0.9)] * 2
+    with pytest.raises(ValueError, match="heights"):
+        select_secure_target(dets, np.zeros((2, 2)), rise_m=0.01)

@@ -91,6 +91,16 @@ def test_select_target_prefer_height_takes_the_highest_uncovered_object():
     assert "top at z=0.040 m" in decisions[0]["reasons"]["0"]
 
 
+def test_select_target_rise_needs_the_depth_heights_and_metres():
+    assert SelectTarget.check_ports({"prefer": "height", "rise": 0.01}, 0) == []
+    assert SelectTarget.check_ports({"prefer": "score", "rise": 0.01}, 0) == [
+        "port 'rise': needs prefer=\"height\" (the tops come from the depth image)"
+    ]
+    assert SelectTarget.check_ports({"prefer": "height", "rise": -0.01}, 0) == [
+        "port 'rise': expected metres in [0, 0.5], got -0.01"
+    ]
+
+
 def test_select_target_rejects_an_unknown_preference():
     assert SelectTarget.check_ports({"rule": "power", "prefer": "tallest"}, 0) == [
         "port 'prefer': expected score or height, got 'tallest'"
