@@ -5,8 +5,12 @@
      rectangle too narrow for its object is widened by up to 25 mm until the pads clear it (CSL-YOLO's
      widths run short). CSL-YOLO's rectangles are kept down to objectness 0.1: at the default 0.25 many
      uncovered objects had no rectangle at all, and each rectangle still has to pass the depth checks of
-     ComputeGraspPose before the arm moves. Recoveries: another grasp, then another uncovered object; a
-     failed verification re-perceives; at most 24 rounds, then FAILURE. Needs the shipped weights. -->
+     ComputeGraspPose before the arm moves. When a rectangle does not fit even widened, closing axes turned
+     about its centre are searched, each at the narrowest opening the depth image allows (CSL-YOLO's
+     centres are better than its angles and widths). An object under a higher detection whose box overlaps
+     it counts as covered even when GrRN saw no relation (rise="0.02", from the depth image). Recoveries:
+     another grasp, then another uncovered object; a failed verification re-perceives; at most 24 rounds,
+     then FAILURE. Needs the shipped weights. -->
 <root BTCPP_format="4" main_tree_to_execute="Unstack">
   <include path="pick.xml"/>
 
@@ -42,11 +46,11 @@
   <BehaviorTree ID="PlanSecurePick">
     <RetryUntilSuccessful name="NextTarget" num_attempts="6">
       <Sequence>
-        <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35" prefer="height"/>
+        <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35" prefer="height" rise="0.02"/>
         <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}"/>
-            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" widen="0.025"/>
+            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" widen="0.025" turns="0;90;30;-30;60;-60"/>
             <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" plan="{plan}"/>
           </Sequence>
         </RetryUntilSuccessful>
