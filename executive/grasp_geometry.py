@@ -124,12 +124,13 @@ def grasp_pose_from_rect(
         return GraspPose3D(False, "degenerate rectangle (zero opening)")
     axis /= opening
     cloud = points_in_base(frame) if cloud is None else cloud
+    rel = cloud[:, :2] - top[:2]  # every point's offset from the centre, for each closing axis tried
     if opening > gripper.max_opening_m + OPENING_TOLERANCE_M:
         first = GraspPose3D(
             False, f"needs an opening of {opening * 1000:.0f} mm > {gripper.max_opening_m * 1000:.0f} mm"
         )
     else:
-        band = _pad_band(cloud, top, axis, gripper)
+        band = _pad_band(rel, cloud[:, 2], axis, gripper)
         first = _fit(top, axis, opening, *band, gripper, shallow)
         if not first.ok and widen_m > 0:
             first = _widened(top, axis, opening, band, gripper, shallow, widen_m, first)
@@ -138,7 +139,7 @@ def grasp_pose_from_rect(
     for turn in turns_deg:
         c, s = np.cos(np.deg2rad(turn)), np.sin(np.deg2rad(turn))
         turned = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1], 0.0])
-        band = _pad_band(cloud, top, turned, gripper)
+        band = _pad_band(rel, cloud[:, 2], turned, gripper)
         for o in np.arange(TURN_MIN_OPENING_M, gripper.max_opening_m + 1e-9, WIDEN_STEP_M):
             fit = _fit(top, turned, float(o), *band, gripper, shallow)
             if fit.ok:
@@ -147,13 +148,13 @@ def grasp_pose_from_rect(
     return first
 
 
-def _pad_band(cloud: np.ndarray, top: np.ndarray, axis: np.ndarray, gripper: GripperGeometry):
-    """The points in the band the pads travel along (as wide as a pad, across the closing axis): their
-    signed distance from the centre along the axis, and their height. The same for every opening."""
-    rel = cloud[:, :2] - top[:2]
+def _pad_band(rel: np.ndarray, z: np.ndarray, axis: np.ndarray, gripper: GripperGeometry):
+    """The points in the band the pads travel along (as wide as a pad, across the closing axis), from
+    their offsets `rel` from the centre and heights `z`: their signed distance from the centre along the
+    axis, and their height. The same for every opening."""
     side = np.array([-axis[1], axis[0]])
     band = np.abs(rel @ side) <= gripper.pad_width_m / 2 + 0.002
-    return rel[band] @ axis[:2], cloud[band, 2]
+    return rel[band] @ axis[:2], z[band]
 
 
 def _widened(top, axis, opening, band, gripper, shallow, widen_m, first: GraspPose3D) -> GraspPose3D:
