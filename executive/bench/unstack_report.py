@@ -28,33 +28,33 @@ def markdown_table(result: dict) -> str:
             f"{a['failed_grasps']}/{a['picks']} ({a['failed_grasp_rate']:.1%}) | {a['retries']} | {a['ticks']} | "
             f"{(a['sim_s_per_object'] or 0):.1f} | {(a['wall_s_per_object'] or 0):.1f} |"
         )
-    rows += [
-        "",
+    rows += _split_table(
+        result,
+        "insecure_by_grasp",
+        GRASP_KINDS,
         "Insecure picks by the kind of grasp (turned: the closing axis turned from the rectangle's to fit; widened: "
         "the rectangle opened wider to fit; shallow: the target rests on something, so the pads closed high; as "
         "detected: none of these):",
-        "",
-        "| tree | turned | widened | shallow | as detected |",
-        "|---|---|---|---|---|",
-    ]
-    for tree, a in result["trees"].items():
-        kinds = a.get("insecure_by_grasp", {})
-        cells = [_ratio(*kinds.get(k, (0, 0))) for k in GRASP_KINDS]
-        rows.append(f"| `{Path(tree).name}` | " + " | ".join(cells) + " |")
-    rows += [
-        "",
+    )
+    rows += _split_table(
+        result,
+        "insecure_by_target",
+        TARGET_KINDS,
         "Insecure picks by what the fingers picked (ground truth when the approach began; covered: something "
         "rested on it, a perception or choice mistake; free: nothing did, so what moved was pushed, dragged or "
         "lost its support):",
-        "",
-        "| tree | covered | free |",
-        "|---|---|---|",
-    ]
-    for tree, a in result["trees"].items():
-        kinds = a.get("insecure_by_target", {})
-        cells = [_ratio(*kinds.get(k, (0, 0))) for k in TARGET_KINDS]
-        rows.append(f"| `{Path(tree).name}` | " + " | ".join(cells) + " |")
+    )
     return "\n".join(rows) + "\n"
+
+
+def _split_table(result: dict, key: str, kinds: tuple[str, ...], intro: str) -> list[str]:
+    """The lines of a table of insecure picks / picks per tree, one column per kind in result[tree][key]."""
+    rows = ["", intro, "", "| tree | " + " | ".join(k.replace("_", " ") for k in kinds) + " |"]
+    rows.append("|---" * (len(kinds) + 1) + "|")
+    for tree, a in result["trees"].items():
+        counts = a.get(key, {})
+        rows.append(f"| `{Path(tree).name}` | " + " | ".join(_ratio(*counts.get(k, (0, 0))) for k in kinds) + " |")
+    return rows
 
 
 def _ratio(insecure: int, picks: int) -> str:
