@@ -102,6 +102,7 @@ class RunRecorder:
                 shallow=bool(data["shallow"]),
                 widened=bool(data["widened"]),
                 turned=bool(data.get("turned", False)),
+                turned_deg=data.get("turned_deg"),
                 opening_m=float(data["opening_m"]),
             )
         elif event == "segment_started":
@@ -116,8 +117,10 @@ class RunRecorder:
                     [self.ctx.kinematics.fk(q)[:3, 3] for q in traj.positions[:: max(1, len(traj.positions) // 60)]]
                 )
                 self.logger.trajectory(self.now_ns(), pts)
-        elif event == "verify" and data.get("check") == "held" and not data.get("ok"):
-            self.failed_grasps += 1
+        elif event == "verify" and data.get("check") == "held":
+            # The pick's record says whether its grasp held, so failed grasps can be told apart by kind.
+            self._pick["held"] = bool(data.get("ok"))
+            self.failed_grasps += not data.get("ok")
         elif event == "plan_failed":
             self.plan_failures += 1
         if self.logger and event in ("plan_failed", "rejected"):

@@ -40,3 +40,31 @@ def select_grasp_for_object(
     if not candidates:
         return None
     return min(candidates, key=lambda k: math.hypot(rects[k].cx - cx, rects[k].cy - cy))
+
+
+def claimed_by_other(
+    target_box: Sequence[float],
+    rival_boxes: Sequence[Sequence[float]],
+    rect: GraspRect,
+    tie: float = 0.05,
+) -> int | None:
+    """The index of the rival box that rectangle `rect` belongs to more than to `target_box`, else None.
+
+    A rectangle inside two boxes (a cup's box drawn over a mug's, the camera looking obliquely) belongs to
+    the box holding more of it; when both hold about as much (within `tie`), to the smaller box, the more
+    specific claim: a grasp on a mug that sits inside a bar's box is the mug's. Among several rivals the
+    strongest claim wins, so the answer names the object the fingers would most likely close on.
+    """
+    k_target = grasp_object_overlap(target_box, rect)
+    area_target = _area(target_box)
+    best: tuple[float, float, int] | None = None
+    for i, box in enumerate(rival_boxes):
+        k = grasp_object_overlap(box, rect)
+        stronger = k > k_target + tie or (k >= k_target - tie and _area(box) < area_target)
+        if stronger and (best is None or (k, -_area(box)) > best[:2]):
+            best = (k, -_area(box), i)
+    return None if best is None else best[2]
+
+
+def _area(box: Sequence[float]) -> float:
+    return max(0.0, float(box[2]) - float(box[0])) * max(0.0, float(box[3]) - float(box[1]))

@@ -9,11 +9,12 @@ when no decided edge points at it; the power rule's answer is always a subset of
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from perception.grasp_association import grasp_object_overlap
+from perception.grasp_association import claimed_by_other, grasp_object_overlap
 from perception.types import Detection, GraspRect
 
 
@@ -146,6 +147,7 @@ class GraspChoice:
     ranked: list[int]  # associated grasps, best first
     overlaps: dict[int, float]
     distances: dict[int, float]
+    claimed: dict[int, int] = field(default_factory=dict)  # rectangle → the rival box it belongs to instead
 
 
 def select_grasp(
@@ -153,13 +155,22 @@ def select_grasp(
     grasps: list[GraspRect],
     min_overlap: float = 0.5,
     exclude: tuple[int, ...] = (),
+    rivals: Sequence[Sequence[float]] = (),
 ) -> GraspChoice:
-    """§4.5: grasps with K(o, g) > min_overlap belong to the object; the one nearest its box centre wins."""
+    """§4.5: grasps with K(o, g) > min_overlap belong to the object; the one nearest its box centre wins.
+
+    With `rivals` (the other objects' boxes), a rectangle that belongs more to one of them
+    (`claimed_by_other`) is not the target's: its fingers would close on the neighbour, which may be the
+    very object something rests on."""
     cx, cy = (box_xyxy[0] + box_xyxy[2]) / 2, (box_xyxy[1] + box_xyxy[3]) / 2
     overlaps = {k: grasp_object_overlap(box_xyxy, g) for k, g in enumerate(grasps)}
     distances = {k: float(np.hypot(g.cx - cx, g.cy - cy)) for k, g in enumerate(grasps)}
-    ranked = sorted(
-        (k for k in overlaps if overlaps[k] > min_overlap and k not in exclude),
-        key=lambda k: (distances[k], -grasps[k].score, k),
-    )
-    return GraspChoice(ranked[0] if ranked else None, ranked, overlaps, distances)
+    associated = [k for k in overlaps if overlaps[k] > min_overlap and k not in exclude]
+    claimed = {}
+    if rivals:
+        for k in associated:
+            rival = claimed_by_other(box_xyxy, rivals, grasps[k])
+            if rival is not None:
+                claimed[k] = rival
+    ranked = sorted((k for k in associated if k not in claimed), key=lambda k: (distances[k], -grasps[k].score, k))
+    return GraspChoice(ranked[0] if ranked else None, ranked, overlaps, distances, claimed)

@@ -49,7 +49,7 @@
         <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35" prefer="height" rise="0.02"/>
         <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
           <Sequence>
-            <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}"/>
+            <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
             <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" widen="0.025" turns="0;90;30;-30;60;-60"/>
             <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" plan="{plan}"/>
           </Sequence>

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
@@ -87,6 +88,7 @@ def aggregate(records: list[dict]) -> dict:
         ),
         "insecure_by_grasp": insecure_by_grasp([p for r in records for p in r.get("pick_records", [])]),
         "insecure_by_target": insecure_by_target([p for r in records for p in r.get("pick_records", [])]),
+        "failed_by_grasp": failed_by_grasp([p for r in records for p in r.get("pick_records", [])]),
     }
 
 
@@ -103,11 +105,21 @@ def grasp_kind(pick: dict) -> str | None:
 
 def insecure_by_grasp(picks: list[dict]) -> dict[str, list[int]]:
     """{kind: [insecure picks, picks]} for each kind of grasp, to show which kinds disturb the pile."""
+    return _count_by_grasp(picks, lambda pick: bool(pick["insecure"]))
+
+
+def failed_by_grasp(picks: list[dict]) -> dict[str, list[int]]:
+    """{kind: [failed grasps, verified picks]} for each kind of grasp: picks whose lift VerifyHeld checked,
+    and how many of them held nothing. Picks never checked (the run ended first) are left out."""
+    return _count_by_grasp([p for p in picks if "held" in p], lambda pick: not pick["held"])
+
+
+def _count_by_grasp(picks: list[dict], counts_as_bad: Callable[[dict], bool]) -> dict[str, list[int]]:
     counts = {kind: [0, 0] for kind in GRASP_KINDS}
     for pick in picks:
         kind = grasp_kind(pick)
         if kind is not None:
-            counts[kind][0] += int(pick["insecure"])
+            counts[kind][0] += int(counts_as_bad(pick))
             counts[kind][1] += 1
     return counts
 

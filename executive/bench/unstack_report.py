@@ -38,6 +38,12 @@ def markdown_table(result: dict) -> str:
     )
     rows += _split_table(
         result,
+        "failed_by_grasp",
+        GRASP_KINDS,
+        "Failed grasps (VerifyHeld found the hand empty after the lift) / picks it checked, by the kind of grasp:",
+    )
+    rows += _split_table(
+        result,
         "insecure_by_target",
         TARGET_KINDS,
         "Insecure picks by what the fingers picked (ground truth when the approach began; covered: something "
@@ -48,7 +54,8 @@ def markdown_table(result: dict) -> str:
 
 
 def _split_table(result: dict, key: str, kinds: tuple[str, ...], intro: str) -> list[str]:
-    """The lines of a table of insecure picks / picks per tree, one column per kind in result[tree][key]."""
+    """The lines of a table of counts / picks per tree (insecure or failed), one column per kind in
+    result[tree][key]."""
     rows = ["", intro, "", "| tree | " + " | ".join(k.replace("_", " ") for k in kinds) + " |"]
     rows.append("|---" * (len(kinds) + 1) + "|")
     for tree, a in result["trees"].items():

@@ -3,11 +3,14 @@ the centre of the target's box; ComputeGraspPose turns it into a 3-D top-down gr
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from py_trees.common import Status
 
 from executive.bt import InoutPort, InputPort, Node, OutputPort
 from executive.grasp_geometry import grasp_pose_from_rect
 from executive.nodes.attempts import remember, tried_on
+from executive.nodes.verify import box_iou
 from perception.reasoning import select_grasp
 from perception.types import GraspRect, StackGraph
 from robot.gripper_geometry import KG2
@@ -18,7 +21,9 @@ class SelectGrasp(Node):
     ID = "SelectGrasp"
     DESCRIPTION = (
         "Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) > min_overlap belong to the "
-        "object, the one nearest the box centre wins. Skips rectangles already tried on this frame."
+        "object, the one nearest the box centre wins. Skips rectangles already tried on this frame. With "
+        "exclusive, a rectangle that belongs more to another detection (more of it inside that box, or as much "
+        "inside a smaller box) is left to that object."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections"),
@@ -26,6 +31,18 @@ class SelectGrasp(Node):
         InputPort("grasps", "GraspRects", description="detected grasp rectangles"),
         InputPort("frame", RGBDFrame, description="the frame the rectangles come from"),
         InputPort("min_overlap", float, default=0.5, description="K(o, g) threshold"),
+        InputPort(
+            "exclusive",
+            bool,
+            default=False,
+            description="skip rectangles that belong more to another detection (not a near-duplicate of the target)",
+        ),
+        InputPort(
+            "duplicate_iou",
+            float,
+            default=0.7,
+            description="exclusive only: detections whose box overlaps the target's by more IoU are the same object",
+        ),
         OutputPort("grasp", GraspRect, description="the chosen rectangle"),
         InoutPort("tried", "any", default="{tried_grasps}", description="rectangles already tried on this frame"),
     )
@@ -34,7 +51,14 @@ class SelectGrasp(Node):
         graph, target, grasps, frame = (self.get_input(n) for n in ("graph", "target", "grasps", "frame"))
         tried = tried_on(self.get_input("tried") if self.has_input("tried") else None, frame.stamp)
         box = graph.detections[target].box_xyxy
-        choice = select_grasp(box, grasps, self.get_input("min_overlap"), exclude=tuple(tried))
+        rivals = self._rivals(graph, target) if self.get_input("exclusive") else []
+        choice = select_grasp(
+            box, grasps, self.get_input("min_overlap"), exclude=tuple(tried), rivals=[r.box_xyxy for r in rivals]
+        )
+        reasons = {str(k): f"{choice.distances[k]:.0f} px from the box centre" for k in choice.ranked}
+        reasons.update(
+            {str(k): f"belongs to object {rivals[i].index} ({rivals[i].label})" for k, i in choice.claimed.items()}
+        )
         self.context.events.emit(
             "decision",
             kind="grasp",
@@ -43,11 +67,12 @@ class SelectGrasp(Node):
             chosen=choice.grasp,
             candidates=choice.ranked,
             scores={str(k): round(v, 3) for k, v in choice.overlaps.items() if v > 0},
-            reasons={str(k): f"{choice.distances[k]:.0f} px from the box centre" for k in choice.ranked},
+            reasons=reasons,
             rect=None if choice.grasp is None else list(_rect(grasps[choice.grasp])),
         )
         if choice.grasp is None:
-            self.feedback_message = f"no untried grasp on object {target}"
+            left = f" ({len(choice.claimed)} belong to other objects)" if choice.claimed else ""
+            self.feedback_message = f"no untried grasp on object {target}{left}"
             return Status.FAILURE
         self.set_output("grasp", grasps[choice.grasp])
         self.set_output(
@@ -55,6 +80,24 @@ class SelectGrasp(Node):
         )
         self.feedback_message = f"grasp {choice.grasp} of {len(choice.ranked)} on object {target}"
         return Status.SUCCESS
+
+    def _rivals(self, graph: StackGraph, target: int) -> list[_Rival]:
+        """The other detections that may claim a rectangle; a near-duplicate of the target (one object that
+        GrRN reported twice) claims nothing from it."""
+        box = graph.detections[target].box_xyxy
+        limit = self.get_input("duplicate_iou")
+        return [
+            _Rival(i, d.label, d.box_xyxy)
+            for i, d in enumerate(graph.detections)
+            if i != target and box_iou(box, d.box_xyxy) <= limit
+        ]
+
+
+@dataclass(frozen=True)
+class _Rival:
+    index: int
+    label: str
+    box_xyxy: tuple[float, float, float, float]
 
 
 def _rect(g: GraspRect) -> tuple[float, ...]:
@@ -136,6 +179,7 @@ class ComputeGraspPose(Node):
             shallow=shallow,
             widened=g.widened,
             turned=g.turned_deg is not None,
+            turned_deg=g.turned_deg,
             opening_m=g.opening_m,
             node=self.name,
         )

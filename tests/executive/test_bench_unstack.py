@@ -39,6 +39,10 @@ def test_two_scene_smoke_run(tmp_path, capsys):
     assert all(isinstance(p["picked_label"], str) and isinstance(p["resting_on_picked"], list) for p in picks)
     assert sum(n for _, n in a["insecure_by_target"].values()) == len(picks)
     assert a["insecure_by_target"]["covered"] == [0, 0]  # the oracle picks only what nothing rests on
+    assert all(isinstance(p.get("held", False), bool) for p in picks)  # absent where no lift was checked
+    assert any(p.get("held") for p in picks)
+    assert sum(f for f, _ in a["failed_by_grasp"].values()) == a["failed_grasps"]
+    assert all(p["turned_deg"] is None for p in picks)
     assert "unstack_oracle.xml" in (out / "results.md").read_text()
     assert (out / "unstack.png").stat().st_size > 0
 
@@ -118,3 +122,16 @@ def test_insecure_picks_are_counted_by_whether_something_rested_on_the_picked_ob
          "piles_without_secure_order": 0, "failed_grasps": 0, "failed_grasp_rate": 0.0, "retries": 0,
          "ticks": 10, "sim_s_per_object": 1.0, "wall_s_per_object": 1.0, "insecure_by_target": counts}
     assert "| `unstack.xml` | 1/2 (50.0%) | 1/3 (33.3%) |" in markdown_table({"trees": {"trees/unstack.xml": a}})
+
+
+def test_failed_grasps_are_counted_by_kind_over_the_picks_that_were_checked():
+    from executive.bench.unstack import failed_by_grasp
+
+    picks = [
+        {"insecure": False, "widened": False, "turned": True, "held": False},
+        {"insecure": False, "widened": False, "turned": True, "held": True},
+        {"insecure": True, "widened": True, "held": True},
+        {"insecure": False, "widened": False, "held": False},
+        {"insecure": False, "widened": False},  # the run ended before its lift was checked
+    ]
+    assert failed_by_grasp(picks) == {"turned": [1, 2], "widened": [0, 1], "shallow": [0, 0], "as_detected": [1, 1]}

@@ -20,6 +20,7 @@ from executive.nodes import (
     VerifyHeld,
     VerifyRemoved,
 )
+from executive.nodes.verify import box_iou
 from perception.types import Detection, GraspRect, StackGraph
 from tests.executive.nodes.fake_world import context, frame_with_boxes, pixel_box
 
@@ -160,6 +161,35 @@ def test_select_grasp_takes_the_associated_rectangle_nearest_the_box_centre():
     assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[1]
     assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[0]
     assert _tick(node) == Status.FAILURE  # the third lies outside the box
+
+
+def test_select_grasp_exclusive_leaves_a_rectangle_to_the_smaller_box_it_lies_in():
+    ctx = context()
+    decisions = []
+    ctx.events.subscribe(lambda e, d: decisions.append(d) if e == "decision" else None)
+    graph = _graph(np.zeros((3, 3)))
+    # objects 0 and 1 stand at the same spot; 1's box is the smaller, inside 0's
+    x1, y1, x2, y2 = graph.detections[1].box_xyxy
+    on_1 = GraspRect((x1 + x2) / 2, (y1 + y2) / 2, 4, (x2 - x1) / 2, 0)
+
+    def pick(**ports):
+        node, bb = _node(
+            SelectGrasp,
+            {"graph": "{graph}", "target": "0", "grasps": "{g}", "frame": "{frame}", "grasp": "{grasp}", **ports},
+            ctx,
+            graph=graph,
+            g=[on_1],
+            frame=frame_with_boxes(BOXES),
+        )
+        return _tick(node), node
+
+    assert pick()[0] == Status.SUCCESS  # by default any rectangle inside the box is the target's
+    status, node = pick(exclusive="true")
+    assert status == Status.FAILURE and "1 belong to other objects" in node.feedback_message
+    assert decisions[-1]["reasons"]["0"].startswith("belongs to object 1")
+    # a box overlapping the target's this much counts as the same object reported twice: it claims nothing
+    iou = box_iou(graph.detections[0].box_xyxy, graph.detections[1].box_xyxy)
+    assert pick(exclusive="true", duplicate_iou=str(round(iou - 0.01, 3)))[0] == Status.SUCCESS
 
 
 def test_compute_grasp_pose_from_rectangle_and_depth():

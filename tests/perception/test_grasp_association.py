@@ -1,0 +1,32 @@
+"""Which object a grasp rectangle belongs to when it lies inside several boxes."""
+
+from perception.grasp_association import claimed_by_other
+from perception.reasoning import select_grasp
+from perception.types import GraspRect
+
+BAR = (0.0, 0.0, 120.0, 80.0)  # a long bar's box
+MUG = (20.0, 30.0, 60.0, 70.0)  # a mug whose box lies inside the bar's (the camera looks obliquely)
+ON_MUG = GraspRect(40.0, 50.0, 8.0, 20.0, 0.0)
+ON_BAR_ONLY = GraspRect(95.0, 40.0, 8.0, 20.0, 90.0)
+
+
+def test_a_rectangle_inside_a_smaller_box_belongs_to_that_object():
+    assert claimed_by_other(BAR, [MUG], ON_MUG) == 0
+    assert claimed_by_other(BAR, [MUG], ON_BAR_ONLY) is None
+    # seen from the mug, the bar's bigger box does not claim the mug's rectangle
+    assert claimed_by_other(MUG, [BAR], ON_MUG) is None
+
+
+def test_a_rectangle_belongs_to_the_box_that_holds_more_of_it():
+    left, right = (0.0, 0.0, 50.0, 50.0), (40.0, 0.0, 200.0, 50.0)  # the right box is bigger
+    across = GraspRect(47.0, 25.0, 8.0, 40.0, 0.0)  # 23 px of its 40 inside the left box, 27 inside the right
+    assert claimed_by_other(left, [right], across) == 0  # more of it in the right box, though that box is bigger
+    assert claimed_by_other(right, [left], across) is None
+
+
+def test_select_grasp_leaves_rectangles_claimed_by_rivals_and_says_by_whom():
+    plain = select_grasp(BAR, [ON_MUG, ON_BAR_ONLY])
+    assert plain.grasp == 0  # nearest the bar's centre: the fingers would close on the mug
+    choice = select_grasp(BAR, [ON_MUG, ON_BAR_ONLY], rivals=[MUG])
+    assert choice.grasp == 1 and choice.ranked == [1] and choice.claimed == {0: 0}
+    assert select_grasp(MUG, [ON_MUG, ON_BAR_ONLY], rivals=[BAR]).grasp == 0
