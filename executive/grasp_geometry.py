@@ -195,11 +195,15 @@ def _fit(
             z = np.sort(under)
             floor = max(floor, float(z[-min(FLOOR_RANK, len(z))]) - DEPTH_NOISE_ALLOWANCE_M)
     floor = max(floor, 0.0)  # the table
-    depth = gripper.min_pad_overlap_m - gripper.pad_below_ee_m if shallow else GRASP_DEPTH_M
-    grasp_z = max(top[2] - depth, floor + gripper.pad_below_ee_m + gripper.min_floor_gap_m)
+    # The highest the hand may stop with the pads still reaching min_pad_overlap_m down the object's side;
+    # a shallow grasp aims exactly there, so both use this one number (two ways of writing the same sum
+    # differ in the last bit, and refused about one shallow grasp in sixteen).
+    highest_z = top[2] + gripper.pad_below_ee_m - gripper.min_pad_overlap_m
+    aim_z = highest_z if shallow else top[2] - GRASP_DEPTH_M
+    grasp_z = max(aim_z, floor + gripper.pad_below_ee_m + gripper.min_floor_gap_m)
     yaw = float(np.arctan2(axis[1], axis[0]))
     center = (float(top[0]), float(top[1]), float(grasp_z))
-    if grasp_z > top[2] + gripper.pad_below_ee_m - gripper.min_pad_overlap_m:
+    if grasp_z > highest_z:
         return GraspPose3D(
             False,
             f"fingers would land on something {floor:.3f} m high, too close to the top ({top[2]:.3f} m)",

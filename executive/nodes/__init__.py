@@ -8,7 +8,7 @@ from executive.nodes.perceive import Perceive
 from executive.nodes.plan import PlanPick, PlanToObserve
 from executive.nodes.select_grasp import ComputeGraspPose, SelectGrasp
 from executive.nodes.select_target import SelectRandom, SelectTarget, SelectTopmost
-from executive.nodes.verify import IsPileCleared, VerifyHeld, VerifyRemoved
+from executive.nodes.verify import AnyDetected, IsPileCleared, VerifyHeld, VerifyRemoved
 
 NODES = [
     Perceive,
@@ -27,6 +27,7 @@ NODES = [
     VerifyHeld,
     VerifyRemoved,
     IsPileCleared,
+    AnyDetected,
 ]
 
 __all__ = [c.__name__ for c in NODES] + ["NODES"]

@@ -79,6 +79,24 @@ def match_boxes(before: list[tuple], after: list[tuple], threshold: float) -> di
     return {int(r): int(c) for r, c in zip(rows, cols, strict=True) if iou[r, c] > threshold}
 
 
+class AnyDetected(Node):
+    ID = "AnyDetected"
+    KIND = "Condition"
+    DESCRIPTION = (
+        "SUCCESS when the scene holds at least min_objects detections. With IsPileCleared after it in a Fallback, "
+        "it tells 'nothing seen, and nothing there' from 'nothing seen, but the depth image shows something'."
+    )
+    PORTS = (
+        InputPort("graph", StackGraph, description="the latest scene"),
+        InputPort("min_objects", int, default=1, description="this many detections count as something seen"),
+    )
+
+    def update(self) -> Status:
+        n = len(self.get_input("graph").detections)
+        self.feedback_message = f"{n} objects detected"
+        return Status.SUCCESS if n >= self.get_input("min_objects") else Status.FAILURE
+
+
 class IsPileCleared(Node):
     ID = "IsPileCleared"
     KIND = "Condition"

@@ -9,6 +9,7 @@ from py_trees.common import Status
 from executive.bt.blackboard import Blackboard
 from executive.bt.loader import instantiate_node
 from executive.nodes import (
+    AnyDetected,
     ComputeGraspPose,
     ExecuteTrajectory,
     IsPileCleared,
@@ -295,6 +296,15 @@ def test_verify_removed_and_pile_cleared():
     assert _tick(empty) == Status.SUCCESS
     full, _ = _node(IsPileCleared, {"graph": "{g}"}, ctx, g=before)
     assert _tick(full) == Status.FAILURE
+
+
+def test_any_detected_needs_min_objects_detections():
+    ctx = context()
+    graph = _graph(np.zeros((3, 3)))
+    nothing = StackGraph([], np.zeros((0, 0)))
+    assert _tick(_node(AnyDetected, {"graph": "{g}"}, ctx, g=graph)[0]) == Status.SUCCESS
+    assert _tick(_node(AnyDetected, {"graph": "{g}"}, ctx, g=nothing)[0]) == Status.FAILURE
+    assert _tick(_node(AnyDetected, {"graph": "{g}", "min_objects": "4"}, ctx, g=graph)[0]) == Status.FAILURE
 
 
 def _tick(node) -> Status:
