@@ -8,7 +8,10 @@
      ComputeGraspPose before the arm moves. When a rectangle does not fit even widened, closing axes turned
      about its centre are searched, each at the narrowest opening the depth image allows (CSL-YOLO's
      centres are better than its angles and widths). An object under a higher detection whose box overlaps
-     it counts as covered even when GrRN saw no relation (rise="0.02", from the depth image). Recoveries:
+     it counts as covered even when GrRN saw no relation (rise="0.02", from the depth image). A rectangle
+     that lies more inside another detection's box (or as much inside a smaller one) is left to that object
+     (exclusive): its fingers would close on the neighbour. When nothing scores 0.3 but the depth image
+     shows something in the pile region, GrRN looks again down to 0.1. Recoveries:
      another grasp, then another uncovered object; a failed verification re-perceives; at most 24 rounds,
      then FAILURE. Needs the shipped weights. -->
 <root BTCPP_format="4" main_tree_to_execute="Unstack">
@@ -21,6 +24,14 @@
       <Sequence name="Round">
         <Perceive frame="{frame}"/>
         <DetectStack source="grrn" score_threshold="0.3" frame="{frame}" graph="{graph}"/>
+        <!-- Nothing seen above 0.3, but the depth image shows something in the pile region: objects knocked
+             to the edge of the region, far from where GrRN saw piles in training, score 0.1-0.2. Look
+             again down to 0.1, copies of one object merged. -->
+        <Fallback name="SeeFaintObjects">
+          <AnyDetected graph="{graph}"/>
+          <IsPileCleared name="NothingThere" graph="{graph}"/>
+          <DetectStack name="DetectFaint" source="grrn" score_threshold="0.1" duplicate_iou="0.7" frame="{frame}" graph="{graph}"/>
+        </Fallback>
         <Fallback>
           <IsPileCleared graph="{graph}"/>
           <Sequence name="PickOne">
@@ -58,6 +69,11 @@
     </RetryUntilSuccessful>
   </BehaviorTree>
   <TreeNodesModel>
+    <Condition ID="AnyDetected">
+      <input_port name="graph" type="StackGraph">the latest scene</input_port>
+      <input_port name="min_objects" type="int" default="1">this many detections count as something seen</input_port>
+      <description>SUCCESS when the scene holds at least min_objects detections. With IsPileCleared after it in a Fallback, it tells 'nothing seen, and nothing there' from 'nothing seen, but the depth image shows something'.</description>
+    </Condition>
     <Action ID="ComputeGraspPose">
       <input_port name="grasp" type="GraspRect">the chosen rectangle</input_port>
       <input_port name="frame" type="RGBDFrame">the frame with the depth image</input_port>
@@ -134,9 +150,11 @@
       <input_port name="grasps" type="GraspRects">detected grasp rectangles</input_port>
       <input_port name="frame" type="RGBDFrame">the frame the rectangles come from</input_port>
       <input_port name="min_overlap" type="float" default="0.5">K(o, g) threshold</input_port>
+      <input_port name="exclusive" type="bool" default="false">skip rectangles that belong more to another detection (not a near-duplicate of the target)</input_port>
+      <input_port name="duplicate_iou" type="float" default="0.7">exclusive only: detections whose box overlaps the target's by more IoU are the same object</input_port>
       <output_port name="grasp" type="GraspRect">the chosen rectangle</output_port>
       <inout_port name="tried" type="any" default="{tried_grasps}">rectangles already tried on this frame</inout_port>
-      <description>Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) &gt; min_overlap belong to the object, the one nearest the box centre wins. Skips rectangles already tried on this frame.</description>
+      <description>Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) &gt; min_overlap belong to the object, the one nearest the box centre wins. Skips rectangles already tried on this frame. With exclusive, a rectangle that belongs more to another detection (more of it inside that box, or as much inside a smaller box) is left to that object.</description>
     </Action>
     <Action ID="SelectRandom">
       <input_port name="graph" type="StackGraph">detections</input_port>

@@ -49,6 +49,11 @@
     </RetryUntilSuccessful>
   </BehaviorTree>
   <TreeNodesModel>
+    <Condition ID="AnyDetected">
+      <input_port name="graph" type="StackGraph">the latest scene</input_port>
+      <input_port name="min_objects" type="int" default="1">this many detections count as something seen</input_port>
+      <description>SUCCESS when the scene holds at least min_objects detections. With IsPileCleared after it in a Fallback, it tells 'nothing seen, and nothing there' from 'nothing seen, but the depth image shows something'.</description>
+    </Condition>
     <Action ID="ComputeGraspPose">
       <input_port name="grasp" type="GraspRect">the chosen rectangle</input_port>
       <input_port name="frame" type="RGBDFrame">the frame with the depth image</input_port>
@@ -125,9 +130,11 @@
       <input_port name="grasps" type="GraspRects">detected grasp rectangles</input_port>
       <input_port name="frame" type="RGBDFrame">the frame the rectangles come from</input_port>
       <input_port name="min_overlap" type="float" default="0.5">K(o, g) threshold</input_port>
+      <input_port name="exclusive" type="bool" default="false">skip rectangles that belong more to another detection (not a near-duplicate of the target)</input_port>
+      <input_port name="duplicate_iou" type="float" default="0.7">exclusive only: detections whose box overlaps the target's by more IoU are the same object</input_port>
       <output_port name="grasp" type="GraspRect">the chosen rectangle</output_port>
       <inout_port name="tried" type="any" default="{tried_grasps}">rectangles already tried on this frame</inout_port>
-      <description>Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) &gt; min_overlap belong to the object, the one nearest the box centre wins. Skips rectangles already tried on this frame.</description>
+      <description>Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) &gt; min_overlap belong to the object, the one nearest the box centre wins. Skips rectangles already tried on this frame. With exclusive, a rectangle that belongs more to another detection (more of it inside that box, or as much inside a smaller box) is left to that object.</description>
     </Action>
     <Action ID="SelectRandom">
       <input_port name="graph" type="StackGraph">detections</input_port>
