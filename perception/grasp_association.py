@@ -48,20 +48,19 @@ def claimed_by_other(
     rect: GraspRect,
     tie: float = 0.05,
 ) -> int | None:
-    """The index of the rival box that rectangle `rect` belongs to more than to `target_box`, else None.
+    """The index of the rival box that rectangle `rect` belongs to rather than to `target_box`, else None.
 
-    A rectangle inside two boxes (a cup's box drawn over a mug's, the camera looking obliquely) belongs to
-    the box holding more of it; when both hold about as much (within `tie`), to the smaller box, the more
-    specific claim: a grasp on a mug that sits inside a bar's box is the mug's. Among several rivals the
-    strongest claim wins, so the answer names the object the fingers would most likely close on.
+    A rectangle inside two boxes (a mug's box inside a bar's, the camera looking obliquely) belongs to the
+    smaller box when that holds about as much of it (within `tie`) or more: the more specific claim. A
+    bigger box never claims: a box drawn round a whole pile holds every rectangle in it, a duck's among
+    them. Among several rivals the one holding most of it wins, then the smallest.
     """
     k_target = grasp_object_overlap(target_box, rect)
     area_target = _area(target_box)
     best: tuple[float, float, int] | None = None
     for i, box in enumerate(rival_boxes):
         k = grasp_object_overlap(box, rect)
-        stronger = k > k_target + tie or (k >= k_target - tie and _area(box) < area_target)
-        if stronger and (best is None or (k, -_area(box)) > best[:2]):
+        if _area(box) < area_target and k >= k_target - tie and (best is None or (k, -_area(box)) > best[:2]):
             best = (k, -_area(box), i)
     return None if best is None else best[2]
 

@@ -9,8 +9,8 @@
      about its centre are searched, each at the narrowest opening the depth image allows (CSL-YOLO's
      centres are better than its angles and widths). An object under a higher detection whose box overlaps
      it counts as covered even when GrRN saw no relation (rise="0.02", from the depth image). A rectangle
-     that lies more inside another detection's box (or as much inside a smaller one) is left to that object
-     (exclusive): its fingers would close on the neighbour. When nothing scores 0.3 but the depth image
+     that lies as much (or more) inside a smaller detection's box is left to that object (exclusive): its
+     fingers would close on the neighbour. When nothing scores 0.3 but the depth image
      shows something in the pile region, GrRN looks again down to 0.1. Recoveries:
      another grasp, then another uncovered object; a failed verification re-perceives; at most 24 rounds,
      then FAILURE. Needs the shipped weights. -->
@@ -150,11 +150,11 @@
       <input_port name="grasps" type="GraspRects">detected grasp rectangles</input_port>
       <input_port name="frame" type="RGBDFrame">the frame the rectangles come from</input_port>
       <input_port name="min_overlap" type="float" default="0.5">K(o, g) threshold</input_port>
-      <input_port name="exclusive" type="bool" default="false">skip rectangles that belong more to another detection (not a near-duplicate of the target)</input_port>
+      <input_port name="exclusive" type="bool" default="false">skip rectangles that lie as much inside a smaller detection's box (not a near-duplicate)</input_port>
       <input_port name="duplicate_iou" type="float" default="0.7">exclusive only: detections whose box overlaps the target's by more IoU are the same object</input_port>
       <output_port name="grasp" type="GraspRect">the chosen rectangle</output_port>
       <inout_port name="tried" type="any" default="{tried_grasps}">rectangles already tried on this frame</inout_port>
-      <description>Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) &gt; min_overlap belong to the object, the one nearest the box centre wins. Skips rectangles already tried on this frame. With exclusive, a rectangle that belongs more to another detection (more of it inside that box, or as much inside a smaller box) is left to that object.</description>
+      <description>Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) &gt; min_overlap belong to the object, the one nearest the box centre wins. Skips rectangles already tried on this frame. With exclusive, a rectangle that lies as much (or more) inside a smaller detection's box is left to that object.</description>
     </Action>
     <Action ID="SelectRandom">
       <input_port name="graph" type="StackGraph">detections</input_port>

@@ -22,8 +22,7 @@ class SelectGrasp(Node):
     DESCRIPTION = (
         "Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) > min_overlap belong to the "
         "object, the one nearest the box centre wins. Skips rectangles already tried on this frame. With "
-        "exclusive, a rectangle that belongs more to another detection (more of it inside that box, or as much "
-        "inside a smaller box) is left to that object."
+        "exclusive, a rectangle that lies as much (or more) inside a smaller detection's box is left to that object."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections"),
@@ -35,7 +34,7 @@ class SelectGrasp(Node):
             "exclusive",
             bool,
             default=False,
-            description="skip rectangles that belong more to another detection (not a near-duplicate of the target)",
+            description="skip rectangles that lie as much inside a smaller detection's box (not a near-duplicate)",
         ),
         InputPort(
             "duplicate_iou",

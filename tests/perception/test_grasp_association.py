@@ -17,11 +17,16 @@ def test_a_rectangle_inside_a_smaller_box_belongs_to_that_object():
     assert claimed_by_other(MUG, [BAR], ON_MUG) is None
 
 
-def test_a_rectangle_belongs_to_the_box_that_holds_more_of_it():
-    left, right = (0.0, 0.0, 50.0, 50.0), (40.0, 0.0, 200.0, 50.0)  # the right box is bigger
-    across = GraspRect(47.0, 25.0, 8.0, 40.0, 0.0)  # 23 px of its 40 inside the left box, 27 inside the right
-    assert claimed_by_other(left, [right], across) == 0  # more of it in the right box, though that box is bigger
-    assert claimed_by_other(right, [left], across) is None
+def test_a_bigger_box_never_claims_a_rectangle():
+    duck = (40.0, 0.0, 80.0, 40.0)
+    pile = (0.0, 0.0, 200.0, 100.0)  # a box round the whole pile
+    across = GraspRect(60.0, 38.0, 20.0, 30.0, 90.0)  # on the duck, spilling over its lower edge
+    assert claimed_by_other(duck, [pile], across) is None
+    left, right = (0.0, 0.0, 50.0, 50.0), (46.0, 0.0, 100.0, 50.0)  # the right box is the bigger
+    between = GraspRect(47.0, 25.0, 8.0, 40.0, 0.0)  # 23 px of its 40 inside the left box, 21 inside the right
+    assert claimed_by_other(left, [right], between) is None
+    assert claimed_by_other(right, [left], between) == 0  # the smaller box holds as much of it, and more
+    assert claimed_by_other(right, [(0.0, 0.0, 30.0, 50.0)], between) is None  # a smaller box holding a little
 
 
 def test_select_grasp_leaves_rectangles_claimed_by_rivals_and_says_by_whom():
