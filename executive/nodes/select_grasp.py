@@ -46,6 +46,13 @@ class SelectGrasp(Node):
         InoutPort("tried", "any", default="{tried_grasps}", description="rectangles already tried on this frame"),
     )
 
+    @classmethod
+    def check_ports(cls, values: dict, children: int) -> list[str]:
+        iou = values.get("duplicate_iou", 0.7)
+        if isinstance(iou, float) and not 0.0 < iou <= 1.0:
+            return [f"port 'duplicate_iou': expected a value in (0, 1], got {iou}"]
+        return []
+
     def update(self) -> Status:
         graph, target, grasps, frame = (self.get_input(n) for n in ("graph", "target", "grasps", "frame"))
         tried = tried_on(self.get_input("tried") if self.has_input("tried") else None, frame.stamp)

@@ -191,6 +191,9 @@ def test_select_grasp_exclusive_leaves_a_rectangle_to_the_smaller_box_it_lies_in
     # a box overlapping the target's this much counts as the same object reported twice: it claims nothing
     iou = box_iou(graph.detections[0].box_xyxy, graph.detections[1].box_xyxy)
     assert pick(exclusive="true", duplicate_iou=str(round(iou - 0.01, 3)))[0] == Status.SUCCESS
+    problems = SelectGrasp.check_ports({"duplicate_iou": 0.0}, 0)
+    assert problems == ["port 'duplicate_iou': expected a value in (0, 1], got 0.0"]
+    assert SelectGrasp.check_ports({"duplicate_iou": 0.7}, 0) == []
 
 
 def test_compute_grasp_pose_from_rectangle_and_depth():
