@@ -47,15 +47,17 @@ def claimed_by_other(
     rival_boxes: Sequence[Sequence[float]],
     rect: GraspRect,
     tie: float = 0.05,
+    target_overlap: float | None = None,
 ) -> int | None:
     """The index of the rival box that rectangle `rect` belongs to rather than to `target_box`, else None.
+    `target_overlap`: K(target_box, rect), when the caller has it already.
 
     A rectangle inside two boxes (a mug's box inside a bar's, the camera looking obliquely) belongs to the
     smaller box when that holds about as much of it (within `tie`) or more: the more specific claim. A
     bigger box never claims: a box drawn round a whole pile holds every rectangle in it, a duck's among
     them. Among several rivals the one holding most of it wins, then the smallest.
     """
-    k_target = grasp_object_overlap(target_box, rect)
+    k_target = grasp_object_overlap(target_box, rect) if target_overlap is None else target_overlap
     area_target = _area(target_box)
     best: tuple[float, float, int] | None = None
     for i, box in enumerate(rival_boxes):

@@ -159,18 +159,14 @@ def select_grasp(
 ) -> GraspChoice:
     """§4.5: grasps with K(o, g) > min_overlap belong to the object; the one nearest its box centre wins.
 
-    With `rivals` (the other objects' boxes), a rectangle that belongs more to one of them
-    (`claimed_by_other`) is not the target's: its fingers would close on the neighbour, which may be the
-    very object something rests on."""
+    With `rivals` (the other objects' boxes), a rectangle that a smaller rival box holds as much of, or
+    more (`claimed_by_other`), is not the target's: its fingers would close on the neighbour, which may be
+    the very object something rests on."""
     cx, cy = (box_xyxy[0] + box_xyxy[2]) / 2, (box_xyxy[1] + box_xyxy[3]) / 2
     overlaps = {k: grasp_object_overlap(box_xyxy, g) for k, g in enumerate(grasps)}
     distances = {k: float(np.hypot(g.cx - cx, g.cy - cy)) for k, g in enumerate(grasps)}
     associated = [k for k in overlaps if overlaps[k] > min_overlap and k not in exclude]
-    claimed = {}
-    if rivals:
-        for k in associated:
-            rival = claimed_by_other(box_xyxy, rivals, grasps[k])
-            if rival is not None:
-                claimed[k] = rival
+    owners = {k: claimed_by_other(box_xyxy, rivals, grasps[k], target_overlap=overlaps[k]) for k in associated}
+    claimed = {k: rival for k, rival in owners.items() if rival is not None}
     ranked = sorted((k for k in associated if k not in claimed), key=lambda k: (distances[k], -grasps[k].score, k))
     return GraspChoice(ranked[0] if ranked else None, ranked, overlaps, distances, claimed)
