@@ -6,6 +6,12 @@ point, gives the closing direction and the opening. The points under each finger
 floor the finger must stay above, which sets how deep the hand may go — the same rule the twin's
 label generator uses, so a good rectangle gives a grasp that fits. The floor also covers the space each
 pad sweeps while closing, so a neighbour reaching in under the target's edge is not pinched as well.
+
+Leaning grasps: where the top surface under the centre is flat and leans along the closing axis by
+LEAN_MIN_DEG or more (a book lying across two mugs), pads coming straight down would press on faces that
+lean as much and squeeze the object out of the hand. The hand then comes down the surface's normal, its
+closing axis raised by the same angle, so the pads meet the faces square; the same floor rule runs in
+that tilted frame.
 """
 
 from __future__ import annotations
@@ -15,7 +21,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from perception.types import GraspRect
-from robot.grasp_pose import top_down_grasp
+from robot.grasp_pose import leaning_grasp, top_down_grasp
 from robot.gripper_geometry import KG2, GripperGeometry
 from robot.types import Pose, RGBDFrame
 
@@ -28,6 +34,17 @@ SWEEP_MARGIN_M = 0.004  # the object's own side (and its depth edge pixels) lie 
 OPENING_TOLERANCE_M = 0.004
 WIDEN_STEP_M = 0.005  # opening increments when a rectangle is widened to fit (see grasp_pose_from_rect)
 TURN_MIN_OPENING_M = 0.02  # a turned closing axis (see grasp_pose_from_rect) is tried from this opening up
+# Pads pressing on faces that lean more than this from vertical slip (the twin's grasp labels keep no such
+# grasp, twin.grasps.MAX_CONTACT_TILT_RAD); a surface leaning this much along the closing axis gets a leaning grasp.
+LEAN_MIN_DEG = 20.0
+MAX_LEAN_DEG = 45.0  # the steepest lean a tree may ask for: past it the wrist comes down nearly sideways
+LEAN_PATCH_M = 0.012  # the height profile along the closing axis that gives the lean: this far either side
+LEAN_BIN_M = 0.001
+LEAN_MIN_BINS = 10
+# The profile's curvature (1/m) above which the surface counts as curved (a ball, a lying can): across a
+# can it is 30/m; the depth noise (≤ 2 mm a pixel) fits a flat face ± 7/m.
+LEAN_MAX_CURVATURE = 15.0
+LEAN_INLIER_M = 0.0025  # bins this close to the fitted profile are the surface
 
 
 @dataclass(frozen=True)
@@ -42,13 +59,18 @@ class GraspPose3D:
     floor_z: float = 0.0
     widened: bool = False  # it fits only with a wider opening than the rectangle's
     turned_deg: float | None = None  # it fits only with the closing axis turned by this much (see turns_deg)
+    lean_deg: float | None = None  # a leaning grasp: the closing axis raised by this much (see lean_max_deg)
 
 
-def points_in_base(frame: RGBDFrame, stride: int = 2) -> np.ndarray:
-    """Deproject every `stride`-th valid depth pixel into the base frame: (N, 3)."""
+def points_in_base(frame: RGBDFrame, stride: int = 2, window: tuple[int, int, int, int] | None = None) -> np.ndarray:
+    """Deproject every `stride`-th valid depth pixel (of the window u0, v0, u1, v1 if given) into the
+    base frame: (N, 3)."""
     k = frame.intrinsics
-    d = frame.depth_m[::stride, ::stride]
-    v, u = np.mgrid[0 : frame.depth_m.shape[0] : stride, 0 : frame.depth_m.shape[1] : stride]
+    h, w = frame.depth_m.shape
+    u0, v0, u1, v1 = window if window is not None else (0, 0, w, h)
+    u0, v0, u1, v1 = max(0, u0), max(0, v0), min(w, u1), min(h, v1)
+    d = frame.depth_m[v0:v1:stride, u0:u1:stride]
+    v, u = np.mgrid[v0:v1:stride, u0:u1:stride]
     valid = d > 0
     z = d[valid]
     x = (u[valid] - k.cx) / k.fx * z
@@ -56,6 +78,35 @@ def points_in_base(frame: RGBDFrame, stride: int = 2) -> np.ndarray:
     pts = np.stack([x, y, z], axis=1)
     t = frame.T_base_camera
     return pts @ t[:3, :3].T + t[:3, 3]
+
+
+def surface_lean(frame: RGBDFrame, rect: GraspRect, depth: float, top: np.ndarray, axis: np.ndarray) -> float | None:
+    """How far (rad) the surface at `top` leans along the horizontal unit axis, positive when it faces
+    towards +axis. The height profile along the axis of every depth pixel in the pads' band within
+    LEAN_PATCH_M of the centre, as the median of each LEAN_BIN_M bin (a steep side past an edge fills
+    few bins with many pixels, and must not outvote the face); a parabola through the bins, refitted to
+    those within LEAN_INLIER_M of it (the side past the edge drops out). None when too few bins remain or
+    the profile is curved (LEAN_MAX_CURVATURE)."""
+    r = int(np.ceil(LEAN_PATCH_M * frame.intrinsics.fx / depth)) + 2
+    u, v = int(round(rect.cx)), int(round(rect.cy))
+    pts = points_in_base(frame, stride=1, window=(u - r, v - r, u + r + 1, v + r + 1))
+    rel = pts[:, :2] - top[:2]
+    along, across = rel @ axis[:2], rel @ np.array([-axis[1], axis[0]])
+    near = (np.abs(along) < LEAN_PATCH_M) & (np.abs(across) <= KG2.pad_width_m / 2)
+    index = np.floor((along[near] + LEAN_PATCH_M) / LEAN_BIN_M).astype(int)
+    heights = pts[near, 2] - top[2]
+    bins = [(k, heights[index == k]) for k in np.unique(index)]
+    x = np.array([(k + 0.5) * LEAN_BIN_M - LEAN_PATCH_M for k, hs in bins if len(hs) >= 3])
+    h = np.array([np.median(hs) for _, hs in bins if len(hs) >= 3])
+    keep = np.abs(h) < 0.03
+    for _ in range(3):
+        if keep.sum() < LEAN_MIN_BINS:
+            return None
+        fit = np.polyfit(x[keep], h[keep], 2)
+        keep = np.abs(np.polyval(fit, x) - h) < LEAN_INLIER_M
+    if keep.sum() < LEAN_MIN_BINS or abs(2 * fit[0]) > LEAN_MAX_CURVATURE:
+        return None
+    return float(-np.arctan(fit[1]))  # rising towards +axis: the surface faces −axis
 
 
 def _ray_to_plane(frame: RGBDFrame, u: float, v: float, z_plane: float) -> np.ndarray | None:
@@ -85,6 +136,7 @@ def grasp_pose_from_rect(
     shallow: bool = False,
     widen_m: float = 0.0,
     turns_deg: tuple[float, ...] = (),
+    lean_max_deg: float = 0.0,
 ) -> GraspPose3D:
     """The top-down grasp pose for a rectangle, or ok=False with the reason it does not fit.
 
@@ -103,7 +155,12 @@ def grasp_pose_from_rect(
     WIDEN_STEP_M steps. The first opening whose pads clear everything is the tightest that closes on the
     object along that axis, so the depth image, not the rectangle, gives the width. For the rectangles
     of a detector whose centres are good but whose angles or widths are not (an axis across a
-    neighbour, a width past the hand's)."""
+    neighbour, a width past the hand's).
+
+    lean_max_deg: where the surface at the centre is flat and leans along a closing axis (the rectangle's or
+    a turned one) by LEAN_MIN_DEG up to this many degrees, that axis gets a leaning grasp instead: the
+    approach down the surface's normal, the closing axis raised by the lean, at the narrowest opening whose
+    pads clear everything in that tilted frame. 0: off."""
     k = frame.intrinsics
     if not (0 <= rect.cx < k.width and 0 <= rect.cy < k.height):
         return GraspPose3D(False, f"rectangle centre ({rect.cx:.0f}, {rect.cy:.0f}) is outside the image")
@@ -125,7 +182,10 @@ def grasp_pose_from_rect(
     axis /= opening
     cloud = points_in_base(frame) if cloud is None else cloud
     rel = cloud[:, :2] - top[:2]  # every point's offset from the centre, for each closing axis tried
-    if opening > gripper.max_opening_m + OPENING_TOLERANCE_M:
+    lean = surface_lean(frame, rect, depth, top, axis) if lean_max_deg > 0 else None
+    if _leans(lean, lean_max_deg):
+        first = _leaning(top, axis, lean, cloud, gripper, shallow)
+    elif opening > gripper.max_opening_m + OPENING_TOLERANCE_M:
         first = GraspPose3D(
             False, f"needs an opening of {opening * 1000:.0f} mm > {gripper.max_opening_m * 1000:.0f} mm"
         )
@@ -139,6 +199,13 @@ def grasp_pose_from_rect(
     for turn in turns_deg:
         c, s = np.cos(np.deg2rad(turn)), np.sin(np.deg2rad(turn))
         turned = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1], 0.0])
+        lean = surface_lean(frame, rect, depth, top, turned) if lean_max_deg > 0 else None
+        if _leans(lean, lean_max_deg):
+            fit = _leaning(top, turned, lean, cloud, gripper, shallow)
+            if fit.ok:
+                return replace(fit, reason=f"closing axis turned by {turn:g}°, {fit.reason} ({first.reason})",
+                               turned_deg=float(turn))
+            continue
         band = _pad_band(rel, cloud[:, 2], turned, gripper)
         for o in np.arange(TURN_MIN_OPENING_M, gripper.max_opening_m + 1e-9, WIDEN_STEP_M):
             fit = _fit(top, turned, float(o), *band, gripper, shallow)
@@ -169,6 +236,66 @@ def _widened(top, axis, opening, band, gripper, shallow, widen_m, first: GraspPo
     return first
 
 
+def _leans(lean: float | None, lean_max_deg: float) -> bool:
+    """A surface leaning this much along the closing axis gets a leaning grasp. Steeper than lean_max_deg
+    (the centre on a side wall, an edge), or curved, it is left to the straight-down grasp, as without
+    leaning."""
+    return lean is not None and np.deg2rad(LEAN_MIN_DEG) <= abs(lean) <= np.deg2rad(lean_max_deg)
+
+
+def _leaning(top, axis, lean, cloud, gripper, shallow) -> GraspPose3D:
+    """A leaning grasp along the horizontal `axis`, the surface at `top` leaning `lean` rad along it: the
+    floor rule of `_fit` in the tilted hand frame (x the raised closing axis, height measured back up
+    the approach from the surface), at the narrowest opening that fits."""
+    deg = float(np.degrees(lean))
+    yaw = float(np.arctan2(axis[1], axis[0]))
+    hand = leaning_grasp(top, yaw, lean).matrix()[:3, :3]
+    local = (cloud - top) @ hand  # along the closing axis, across it, down the approach
+    band = np.abs(local[:, 1]) <= gripper.pad_width_m / 2 + 0.002
+    along, height = local[band, 0], -local[band, 2]
+    # The pads close on the middle of the face: the centre moves along the raised closing axis to the
+    # middle of the surface's run through it (on a leaning object the rectangle's centre is rarely there,
+    # and a pad far from its face would shove the object across before the other one touches).
+    shift = _middle_of_run(along[np.abs(height) < LEAN_INLIER_M * 2], gripper.max_opening_m / 2)
+    top = top + shift * hand[:, 0]
+    along = along - shift
+    last = None
+    for o in np.arange(TURN_MIN_OPENING_M, gripper.max_opening_m + 1e-9, WIDEN_STEP_M):
+        # The table's height in this frame where it is highest under a finger (the downhill finger's far edge).
+        reach = o / 2 + gripper.pad_thickness_m
+        table = -(top[2] - reach * abs(np.sin(lean))) / np.cos(lean)
+        last = _fit(np.zeros(3), np.array([1.0, 0.0, 0.0]), float(o), along, height, gripper, shallow, table)
+        if last.ok:
+            center = top - last.center[2] * hand[:, 2]
+            return GraspPose3D(
+                True,
+                f"leaning {deg:.0f}° with the surface, opening {o * 1000:.0f} mm",
+                leaning_grasp(center, yaw, lean),
+                (float(center[0]), float(center[1]), float(center[2])),
+                yaw,
+                float(o),
+                float(top[2]),
+                last.floor_z,
+                lean_deg=deg,
+            )
+    return GraspPose3D(False, f"the surface leans {abs(deg):.0f}° along the closing axis and no leaning grasp fits "
+                              f"({last.reason if last else 'no opening'})")
+
+
+def _middle_of_run(xs: np.ndarray, limit: float, gap: float = 0.004) -> float:
+    """The middle of the run of positions `xs` through 0 with no gap wider than `gap`, within ±limit."""
+    xs = np.sort(xs[np.abs(xs) <= limit])
+    if xs.size == 0:
+        return 0.0
+    k = int(np.argmin(np.abs(xs)))
+    lo = hi = k
+    while lo > 0 and xs[lo] - xs[lo - 1] <= gap:
+        lo -= 1
+    while hi < xs.size - 1 and xs[hi + 1] - xs[hi] <= gap:
+        hi += 1
+    return float((xs[lo] + xs[hi]) / 2)
+
+
 def _fit(
     top: np.ndarray,
     axis: np.ndarray,
@@ -177,9 +304,11 @@ def _fit(
     band_z: np.ndarray,
     gripper: GripperGeometry,
     shallow: bool,
+    table_z: float = 0.0,
 ) -> GraspPose3D:
     """The pose for this centre, closing axis and opening, or why the fingers cannot go down there.
-    `along`, `band_z`: the pads' band's points, their signed distance along the axis and their height."""
+    `along`, `band_z`: the pads' band's points, their signed distance along the axis and their height;
+    `table_z`: the table's height, the lowest the floor can be."""
     floor = -np.inf
     # Under each finger, and in the space its pad sweeps while closing onto the object (from the open
     # pad's outer face in to a few mm outside the object's side, which lies `clearance` inside the
@@ -194,7 +323,7 @@ def _fit(
             # neighbour's thin rim (a small share of the region's points) still is.
             z = np.sort(under)
             floor = max(floor, float(z[-min(FLOOR_RANK, len(z))]) - DEPTH_NOISE_ALLOWANCE_M)
-    floor = max(floor, 0.0)  # the table
+    floor = max(floor, table_z)
     # The highest the hand may stop with the pads still reaching min_pad_overlap_m down the object's side;
     # a shallow grasp aims exactly there, so both use this one number (two ways of writing the same sum
     # differ in the last bit, and refused about one shallow grasp in sixteen).

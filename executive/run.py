@@ -103,6 +103,7 @@ class RunRecorder:
                 widened=bool(data["widened"]),
                 turned=bool(data.get("turned", False)),
                 turned_deg=data.get("turned_deg"),
+                lean_deg=data.get("lean_deg"),
                 opening_m=float(data["opening_m"]),
             )
         elif event == "segment_started":

@@ -2,6 +2,7 @@
 
 from robot.grasp_pose import (
     flipped,
+    leaning_grasp,
     offset_along_approach,
     offset_vertical,
     prefer_symmetric,
@@ -33,6 +34,7 @@ __all__ = [
     "Trajectory",
     "ValidationReport",
     "flipped",
+    "leaning_grasp",
     "load_limits",
     "offset_along_approach",
     "offset_vertical",

@@ -6,7 +6,11 @@ grasp point between the finger pads. A grasp is described by
   - yaw: the closing direction in the table plane, measured from the base x axis (rad),
   - tilt: a rotation of the approach about the closing axis away from straight down (rad); the
     fingers stay level, and a positive tilt moves the approach's horizontal part towards
-    (−sin yaw, cos yaw), i.e. the gripper leans over to the side of yaw − 90°.
+    (−sin yaw, cos yaw), i.e. the gripper leans over to the side of yaw − 90°;
+  - or lean: a rotation about the other horizontal axis, so the closing axis itself rises or falls and
+    the pads stay parallel to the faces of an object that leans (a book lying across two mugs). A
+    positive lean approaches along −(sin lean · u + cos lean · z), u = (cos yaw, sin yaw, 0): down the
+    normal of a top surface that faces towards +u.
 
 A parallel gripper is symmetric: yaw and yaw + π (with tilt negated) are the same grasp, differing
 only by π on joint 6. `prefer_symmetric` picks the one nearer the current wrist.
@@ -57,6 +61,20 @@ def tilted_grasp(center_xyz, yaw_rad: float, tilt_rad: float) -> Pose:
     c, s = math.cos(tilt_rad), math.sin(tilt_rad)
     rx = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
     return _pose(_check_center(center_xyz), top_down_rotation(float(yaw_rad)) @ rx)
+
+
+def leaning_grasp(center_xyz, yaw_rad: float, lean_rad: float) -> Pose:
+    """A grasp at center_xyz whose closing axis, yaw_rad in the table plane, is raised by lean_rad: the
+    approach runs down the normal of a surface tilted by lean_rad towards +u (see the module docstring).
+    lean 0 is `top_down_grasp`."""
+    if not math.isfinite(lean_rad) or abs(lean_rad) >= math.pi / 2:
+        raise ValueError(f"lean must lie in (-pi/2, pi/2) rad, got {lean_rad!r}")
+    u = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
+    up = np.array([0.0, 0.0, 1.0])
+    c, s = math.cos(lean_rad), math.sin(lean_rad)
+    x = c * u - s * up  # closing axis: in the tilted surface, across the object
+    z = -(s * u + c * up)  # approach: down the surface normal
+    return _pose(_check_center(center_xyz), np.column_stack([x, np.cross(z, x), z]))
 
 
 def approach_direction(pose: Pose) -> np.ndarray:

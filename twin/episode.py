@@ -193,9 +193,10 @@ class TwinEpisode:
         dets = [Detection(tuple(boxes[k]), objs[k].spec.category, 1.0, object_id=n) for n, k in enumerate(keep)]
         return StackGraph(dets, adj.astype(float)), [objs[k].index for k in keep]
 
-    def ground_truth_grasps(self, uncovered_only: bool = False) -> list[GraspRect]:
+    def ground_truth_grasps(self, uncovered_only: bool = False, max_lean_rad: float = 0.0) -> list[GraspRect]:
         """Geometric grasps of every pile object whose centre the last frame shows on that object; with
-        uncovered_only, only of the objects nothing rests on (a perfect detector of secure grasps)."""
+        uncovered_only, only of the objects nothing rests on (a perfect detector of secure grasps); with
+        max_lean_rad, also across the faces of boxes leaning up to that much (see twin.grasps)."""
         rects: list[GraspRect] = []
         camera = self.backend.camera.model
         seg = self.backend.camera.last_segmentation
@@ -204,7 +205,9 @@ class TwinEpisode:
             covered = support_adjacency(self.world.client, [o.body for o in objects]).any(axis=0)
             objects = [o for o, c in zip(objects, covered, strict=True) if not c]
         for o in objects:
-            for c in grasps_for_object(self.world.client, o.body, o.spec.shape, camera, self.world.table, self._rng):
+            for c in grasps_for_object(
+                self.world.client, o.body, o.spec.shape, camera, self.world.table, self._rng, max_lean_rad=max_lean_rad
+            ):
                 if seg is None or visible_at_center(c.rect, seg, o.body):
                     rects.append(c.rect)
         return rects

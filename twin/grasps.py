@@ -13,6 +13,10 @@ angle around a standing can or a ball, across a lying cylinder). A candidate is 
   pinched across its tilt is squeezed on two edges at different heights, turns in the hand and slips
   out onto the pile below.
 The hand approaches pre-shaped to the rectangle's opening, which is what the footprints assume.
+With `max_lean_rad` (the oracle's option, never the training labels'), a box whose gripped faces lean
+more than that but no more than max_lean_rad also gets a rectangle, at the box's thickness across those
+faces: a leaning grasp (executive.grasp_geometry) comes down the top face's normal and checks its own fit
+in the depth image.
 The kept grasp is projected into the image as a grasp-side rectangle (x, y, h, w, θ) whose w is the
 opening before closing and h the pad width. `GraspCandidate` keeps the 3-D grasp for the oracle.
 """
@@ -145,6 +149,7 @@ def grasps_for_object(
     table_body: int,
     rng: np.random.Generator,
     g: GripperGeometry = KG2,
+    max_lean_rad: float = 0.0,
 ) -> list[GraspCandidate]:
     position, quat = (np.asarray(x) for x in pb.getBasePositionAndOrientation(body, physicsClientId=client))
     rot = _rotation(quat)
@@ -153,7 +158,10 @@ def grasps_for_object(
     lo, hi = pb.getAABB(body, physicsClientId=client)
     aabb_center = (np.asarray(lo) + np.asarray(hi)) / 2
     for center, u, offset_range in candidate_axes(shape, position, quat, aabb_center):
-        if contact_tilt_rad(shape, rot, u) > MAX_CONTACT_TILT_RAD:
+        tilt = contact_tilt_rad(shape, rot, u)
+        if tilt > MAX_CONTACT_TILT_RAD:
+            if shape.kind == "box" and tilt <= max_lean_rad:
+                kept += _leaning_candidates(client, body, half, rot, center, u, offset_range, camera, g)
             continue
         bound = _section(half, rot, u)  # the bounding box's width along u: an upper bound of the section
         v = np.array([-u[1], u[0], 0.0])
@@ -195,6 +203,28 @@ def grasps_for_object(
         pick = rng.choice(len(kept), MAX_GRASPS_PER_OBJECT, replace=False)
         kept = [kept[i] for i in sorted(pick)]
     return kept
+
+
+def _leaning_candidates(client, body, half, rot, center, u, offset_range, camera, g) -> list[GraspCandidate]:
+    """Rectangles across a leaning box's faces closest to u, where a ray from above meets the box first;
+    the opening is its thickness there plus the clearance (the horizontal section of a leaning box is
+    wider than what pads square to its faces close on)."""
+    k = int(np.argmax(np.abs(rot.T @ u)))
+    width = float(2 * half[k])
+    if width + 2 * g.clearance_m > g.max_opening_m:
+        return []
+    v = np.array([-u[1], u[0], 0.0])
+    steps = int(np.ceil(offset_range / OFFSET_STEP_M)) if offset_range >= 0.004 else 0
+    out = []
+    for off in np.linspace(-offset_range, offset_range, 2 * steps + 1) if steps else [0.0]:
+        c = center + v * off
+        hit_body, top_z = _ray_hits(client, np.array([[c[0], c[1], RAY_TOP_Z]]), np.array([[c[0], c[1], -0.1]]))[0]
+        if hit_body != body:
+            continue
+        rect = project_grasp(camera, np.array([c[0], c[1], top_z]), u, width + 2 * g.clearance_m, g.pad_width_m)
+        if rect is not None:
+            out.append(GraspCandidate(np.array([c[0], c[1], top_z - GRASP_DEPTH_M]), float(top_z), u, width, rect))
+    return out
 
 
 def measured_section(

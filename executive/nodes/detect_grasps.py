@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from py_trees.common import Status
 
 from executive.bt import InputPort, Node, OutputPort
@@ -35,6 +37,13 @@ class DetectGrasps(Node):
             description="ground_truth only: just the grasps on objects nothing rests on (a perfect secure-grasp "
             "detector: the oracle's upper bound)",
         ),
+        InputPort(
+            "leaning",
+            float,
+            default=0.0,
+            description="ground_truth only: also rectangles across the faces of boxes leaning up to this many "
+            "degrees (for ComputeGraspPose lean); 0: none",
+        ),
         OutputPort("grasps", "GraspRects", description="list of GraspRect, best first"),
     )
 
@@ -47,6 +56,9 @@ class DetectGrasps(Node):
         conf = values.get("conf_threshold", 0.25)
         if isinstance(conf, float) and not 0.0 <= conf < 1.0:
             problems.append(f"port 'conf_threshold': expected a value in [0, 1), got {conf}")
+        leaning = values.get("leaning", 0.0)
+        if isinstance(leaning, float) and not 0.0 <= leaning < 90.0:
+            problems.append(f"port 'leaning': expected degrees in [0, 90), got {leaning}")
         return problems
 
     def setup(self, **kwargs) -> None:
@@ -63,7 +75,9 @@ class DetectGrasps(Node):
         if self.context.recorded is not None:
             grasps = list(self.context.recorded.grasps)
         elif self.get_input("source") == "ground_truth":
-            grasps = self.context.ground_truth.ground_truth_grasps(uncovered_only=self.get_input("uncovered_only"))
+            grasps = self.context.ground_truth.ground_truth_grasps(
+                uncovered_only=self.get_input("uncovered_only"), max_lean_rad=math.radians(self.get_input("leaning"))
+            )
         else:
             model = self.context.models.csl_yolo(weights_path(self.get_input("weights")))
             grasps = model.predict(frame.color, conf_threshold=self.get_input("conf_threshold"))

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from py_trees.common import Status
 
 from executive.bt import InoutPort, InputPort, Node, OutputPort
-from executive.grasp_geometry import grasp_pose_from_rect
+from executive.grasp_geometry import MAX_LEAN_DEG, grasp_pose_from_rect
 from executive.nodes.attempts import remember, tried_on
 from executive.nodes.verify import box_iou
 from perception.reasoning import select_grasp
@@ -117,7 +117,8 @@ class ComputeGraspPose(Node):
         "and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target "
         "rests on another object); with widen > 0 a rectangle too narrow for the object is widened until the pads "
         "clear it; with turns, when the rectangle still does not fit, closing axes turned by those angles about its "
-        "centre are searched, each at the narrowest opening the depth image allows. FAILURE when no grasp fits."
+        "centre are searched, each at the narrowest opening the depth image allows; with lean, a surface leaning "
+        "along the closing axis is approached down its normal. FAILURE when no grasp fits."
     )
     PORTS = (
         InputPort("grasp", GraspRect, description="the chosen rectangle"),
@@ -142,6 +143,13 @@ class ComputeGraspPose(Node):
             default="",
             description="when the rectangle does not fit, try closing axes turned by these angles (°, in [-90, 90])",
         ),
+        InputPort(
+            "lean",
+            float,
+            default=0.0,
+            description="where the surface at the centre is flat and leans 20° or more along the closing axis, "
+            "come down its normal with the closing axis raised, up to this many degrees; 0: always straight down",
+        ),
         OutputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
         OutputPort("opening", float, description="finger opening for the approach (m)", default="{opening}"),
     )
@@ -155,6 +163,9 @@ class ComputeGraspPose(Node):
         turns = values.get("turns", [])
         if isinstance(turns, list) and any(not -90.0 <= t <= 90.0 for t in turns):
             problems.append(f"port 'turns': expected angles in [-90, 90] degrees, got {turns}")
+        lean = values.get("lean", 0.0)
+        if isinstance(lean, float) and not 0.0 <= lean <= MAX_LEAN_DEG:
+            problems.append(f"port 'lean': expected degrees in [0, {MAX_LEAN_DEG:g}], got {lean}")
         return problems
 
     def _rests_on_something(self) -> bool:
@@ -172,6 +183,7 @@ class ComputeGraspPose(Node):
             shallow=shallow,
             widen_m=self.get_input("widen"),
             turns_deg=tuple(self.get_input("turns")),
+            lean_max_deg=self.get_input("lean"),
         )
         if not g.ok:
             self.feedback_message = g.reason
@@ -186,6 +198,7 @@ class ComputeGraspPose(Node):
             widened=g.widened,
             turned=g.turned_deg is not None,
             turned_deg=g.turned_deg,
+            lean_deg=g.lean_deg,
             opening_m=g.opening_m,
             node=self.name,
         )

@@ -85,6 +85,7 @@ def test_insecure_picks_are_counted_by_the_kind_of_grasp():
 
     picks = [
         {"insecure": True, "widened": False, "turned": True, "shallow": True},  # turned wins over the rest
+        {"insecure": False, "widened": False, "turned": True, "lean_deg": 31.0},  # but leaning over turned
         {"insecure": True, "widened": True, "shallow": False},
         {"insecure": False, "widened": True, "shallow": True},  # widened wins over shallow
         {"insecure": True, "widened": False, "shallow": True},
@@ -92,12 +93,12 @@ def test_insecure_picks_are_counted_by_the_kind_of_grasp():
         {"insecure": True, "disturbed": {}},  # a pick whose grasp was not recorded counts nowhere
     ]
     counts = insecure_by_grasp(picks)
-    assert counts == {"turned": [1, 1], "widened": [1, 2], "shallow": [1, 1], "as_detected": [0, 1]}
+    assert counts == {"leaning": [0, 1], "turned": [1, 1], "widened": [1, 2], "shallow": [1, 1], "as_detected": [0, 1]}
     a = {"episodes": 1, "cleared_rate": 1.0, "removed": 4, "objects": 4, "insecure_picks": 3, "picks": 5,
          "insecure_pick_rate": 0.6, "insecure_picks_on_piles_with_secure_order": 3,
          "piles_without_secure_order": 0, "failed_grasps": 0, "failed_grasp_rate": 0.0, "retries": 0,
          "ticks": 10, "sim_s_per_object": 1.0, "wall_s_per_object": 1.0, "insecure_by_grasp": counts}
-    assert "| `unstack.xml` | 1/1 (100.0%) | 1/2 (50.0%) | 1/1 (100.0%) | 0/1 (0.0%) |" in markdown_table(
+    assert "| `unstack.xml` | 0/1 (0.0%) | 1/1 (100.0%) | 1/2 (50.0%) | 1/1 (100.0%) | 0/1 (0.0%) |" in markdown_table(
         {"trees": {"trees/unstack.xml": a}})
 
 
@@ -134,4 +135,10 @@ def test_failed_grasps_are_counted_by_kind_over_the_picks_that_were_checked():
         {"insecure": False, "widened": False, "held": False},
         {"insecure": False, "widened": False},  # the run ended before its lift was checked
     ]
-    assert failed_by_grasp(picks) == {"turned": [1, 2], "widened": [0, 1], "shallow": [0, 0], "as_detected": [1, 1]}
+    assert failed_by_grasp(picks) == {
+        "leaning": [0, 0],
+        "turned": [1, 2],
+        "widened": [0, 1],
+        "shallow": [0, 0],
+        "as_detected": [1, 1],
+    }

@@ -1,10 +1,13 @@
 """executive.grasp_geometry: from a rectangle and the depth image to a grasp that fits."""
 
+import numpy as np
 import pytest
 
 from executive.grasp_geometry import grasp_pose_from_rect
 from perception.types import GraspRect
-from tests.executive.nodes.fake_world import CAMERA_HEIGHT, frame_with_boxes, pixel_box
+from robot.grasp_pose import approach_direction, closing_axis
+from robot.types import RGBDFrame
+from tests.executive.nodes.fake_world import CAMERA_HEIGHT, K, frame_with_boxes, pixel_box, top_down_camera
 
 
 def _rect(box, width_m) -> GraspRect:
@@ -22,3 +25,79 @@ def test_a_shallow_grasp_on_a_lone_object_fits_at_any_height(height):
     assert g.ok, g.reason
     # the pads reach the minimum overlap (15 mm) down the side, no deeper
     assert g.center[2] - 0.012 == pytest.approx(height - 0.015, abs=0.002)
+
+
+def _frame_with_heights(height_at) -> RGBDFrame:
+    """The fake top-down camera over a height field height_at(x, y) (base frame, m): each pixel's ray is
+    followed to where it meets the field (fixed-point iteration; slopes up to ~45° converge)."""
+    t = top_down_camera()
+    v, u = np.mgrid[0 : K.height, 0 : K.width]
+    d = np.full(u.shape, CAMERA_HEIGHT)
+    for _ in range(40):
+        x = t[0, 3] + (u - K.cx) / K.fx * d
+        y = t[1, 3] - (v - K.cy) / K.fy * d
+        d = CAMERA_HEIGHT - height_at(x, y)
+    return RGBDFrame(np.zeros((K.height, K.width, 3), np.uint8), d.astype(np.float32), K, t, 1.0)
+
+
+def _leaning_book(lean_deg, x0=0.0, y0=-0.5, width=0.05, length=0.16, mid_z=0.06):
+    """The top face of a book leaning about the base y axis, falling towards +x: z = mid_z − tan(lean)·(x − x0)
+    across its width (measured along the face), the table elsewhere."""
+    slope, half = np.tan(np.radians(lean_deg)), width / 2 * np.cos(np.radians(lean_deg))
+
+    def height_at(x, y):
+        on = (np.abs(x - x0) <= half) & (np.abs(y - y0) <= length / 2)
+        return np.where(on, mid_z - slope * (x - x0), 0.0)
+
+    return height_at
+
+
+def _rect_at(x, y, z, width_m, theta_deg=0.0) -> GraspRect:
+    t = top_down_camera()
+    d = CAMERA_HEIGHT - z
+    u, v = (x - t[0, 3]) / d * K.fx + K.cx, -(y - t[1, 3]) / d * K.fy + K.cy
+    return GraspRect(u, v, 12, width_m * K.fx / d, theta_deg)
+
+
+@pytest.mark.parametrize("lean_deg", [25.0, 35.0])
+def test_a_leaning_book_is_grasped_down_its_top_face_normal_and_across_its_faces(lean_deg):
+    frame = _frame_with_heights(_leaning_book(lean_deg))
+    # The rectangle's centre 10 mm off the face's middle, towards the high side, across the book (base x).
+    x = -0.010 * np.cos(np.radians(lean_deg))
+    rect = _rect_at(x, -0.5, 0.06 + 0.010 * np.sin(np.radians(lean_deg)), 0.07)
+    g = grasp_pose_from_rect(rect, frame, lean_max_deg=40.0)
+    assert g.ok, g.reason
+    assert abs(g.lean_deg) == pytest.approx(lean_deg, abs=3.0)
+    normal = np.array([np.sin(np.radians(lean_deg)), 0.0, np.cos(np.radians(lean_deg))])
+    assert approach_direction(g.pose) @ -normal > np.cos(np.radians(3.0))  # down the top face's normal
+    assert abs(closing_axis(g.pose) @ normal) < 0.06  # the pads square to the book's faces
+    # the pads close on the middle of the face, 20 mm down the faces from the top
+    face_middle = np.array([0.0, -0.5, 0.06])
+    along_face = (np.asarray(g.center) - face_middle) @ closing_axis(g.pose)
+    assert abs(along_face) < 0.004
+    assert (face_middle - np.asarray(g.center)) @ normal == pytest.approx(0.02, abs=0.004)
+    assert 0.05 <= g.opening_m <= 0.085
+
+
+def test_without_lean_the_book_is_grasped_straight_down():
+    g = grasp_pose_from_rect(_rect_at(0.0, -0.5, 0.06, 0.08), _frame_with_heights(_leaning_book(30.0)))
+    assert g.lean_deg is None
+    if g.ok:
+        np.testing.assert_allclose(approach_direction(g.pose), [0, 0, -1], atol=1e-9)
+
+
+def test_a_flat_or_curved_top_is_not_leaned_on():
+    # A book lying flat: straight down even with lean on.
+    flat = grasp_pose_from_rect(_rect_at(0.0, -0.5, 0.06, 0.07), _frame_with_heights(_leaning_book(0.0)),
+                                lean_max_deg=40.0)
+    assert flat.ok and flat.lean_deg is None, flat.reason
+    # A can lying along y, 33 mm radius, the rectangle across it 14 mm off its ridge (slope there ≈ 25°):
+    # the profile is curved, so the slope says nothing about where the pads touch.
+    def can(x, y):
+        inside = (np.abs(x) < 0.033) & (np.abs(y + 0.5) < 0.06)
+        return np.where(inside, 0.033 + np.sqrt(np.clip(0.033**2 - x**2, 0, None)), 0.0)
+
+    off = 0.014
+    g = grasp_pose_from_rect(_rect_at(off, -0.5, 0.033 + np.sqrt(0.033**2 - off**2), 0.08), _frame_with_heights(can),
+                             lean_max_deg=40.0)
+    assert g.lean_deg is None

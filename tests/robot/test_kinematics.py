@@ -12,6 +12,7 @@ from robot.grasp_pose import (
     approach_direction,
     closing_axis,
     flipped,
+    leaning_grasp,
     offset_along_approach,
     offset_vertical,
     prefer_symmetric,
@@ -176,6 +177,36 @@ def test_grasp_pose_axes():
         tilted_grasp([0, 0, 0], 0.0, 2.0)
     with pytest.raises(ValueError, match="centre"):
         top_down_grasp([0, 0], 0.0)
+
+
+def test_a_leaning_grasp_closes_across_the_leaning_faces_and_comes_down_their_normal():
+    lean = math.radians(30)
+    pose = leaning_grasp([0.1, -0.5, 0.05], math.radians(90), lean)
+    r = pose.matrix()[:3, :3]
+    np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-12)
+    assert np.linalg.det(r) == pytest.approx(1.0)
+    # the closing axis is raised out of the table plane (falls towards +u), the approach runs down the
+    # normal of a surface facing +u: both in the vertical plane through u = +y
+    np.testing.assert_allclose(closing_axis(pose), [0, math.cos(lean), -math.sin(lean)], atol=1e-12)
+    np.testing.assert_allclose(approach_direction(pose), [0, -math.sin(lean), -math.cos(lean)], atol=1e-12)
+    flat = leaning_grasp([0.1, -0.5, 0.05], 0.4, 0.0)
+    np.testing.assert_allclose(flat.matrix(), top_down_grasp([0.1, -0.5, 0.05], 0.4).matrix(), atol=1e-12)
+    with pytest.raises(ValueError, match="lean"):
+        leaning_grasp([0, 0, 0], 0.0, math.pi / 2)
+
+
+def test_leaning_grasps_over_the_pile_are_solved(kin):
+    """Leans of 25° and 40° over the pile are solved at nearly any θ; the few that are not put the wrist
+    back over the base and need joints past their limits, and IK reports them unreachable (so does the
+    planner, and the tree tries the next grasp)."""
+    solved = {25: 0, 40: 0}
+    for x, y in [(0.0, -0.5), (0.12, -0.45), (-0.1, -0.6), (0.05, -0.38)]:
+        for theta_deg in range(-90, 90, 30):
+            for lean_deg in (-40, -25, 25, 40):
+                pose = leaning_grasp([x, y, 0.06], math.radians(theta_deg), math.radians(lean_deg))
+                solved[abs(lean_deg)] += kin.ik(pose.matrix(), OBSERVE_Q).ok
+    assert solved[25] >= 46
+    assert solved[40] >= 40
 
 
 def test_symmetric_grasp_spares_the_wrist(kin):

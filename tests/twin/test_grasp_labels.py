@@ -112,6 +112,16 @@ def test_no_grasp_closes_across_a_steep_lean(monkeypatch):
                                      episode.backend.camera.model, episode.world.table, np.random.default_rng(0))
 
         assert grasps() == []
+        # The oracle's option: rectangles across the leaning faces, as wide as the book is thick there plus
+        # the clearance, for a leaning grasp that checks its own fit (never in the training labels).
+        leaning_rects = grasps_for_object(episode.world.client, book.body, book.spec.shape,
+                                          episode.backend.camera.model, episode.world.table,
+                                          np.random.default_rng(0), max_lean_rad=np.deg2rad(40.0))
+        assert leaning_rects
+        half = book.spec.shape.obb_half_extents()
+        assert {round(g.width_m, 4) for g in leaning_rects} == {round(2 * float(half[1]), 4)}  # its 51 mm side
+        assert grasps_for_object(episode.world.client, book.body, book.spec.shape, episode.backend.camera.model,
+                                 episode.world.table, np.random.default_rng(0), max_lean_rad=np.deg2rad(30.0)) == []
         monkeypatch.setattr(grasps_module, "MAX_CONTACT_TILT_RAD", np.deg2rad(90.0))
         leaning = grasps()  # without the rule: grasps whose pads meet faces leaning > 30°
         rot = np.asarray(pb.getMatrixFromQuaternion(episode.world.pose(book.body)[1])).reshape(3, 3)

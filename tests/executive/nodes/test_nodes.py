@@ -343,6 +343,17 @@ def test_compute_grasp_pose_widens_a_rectangle_that_is_too_narrow_only_when_aske
     assert pose.position[2] == pytest.approx(0.06 - 0.02, abs=0.002)  # the usual depth: pads beside the box
 
 
+def test_compute_grasp_pose_checks_its_lean_port():
+    from executive.nodes.select_grasp import ComputeGraspPose
+
+    assert ComputeGraspPose.check_ports({"lean": 40.0}, 0) == []
+    assert ComputeGraspPose.check_ports({"lean": 60.0}, 0) == ["port 'lean': expected degrees in [0, 45], got 60.0"]
+    from executive.nodes.detect_grasps import DetectGrasps
+
+    assert DetectGrasps.check_ports({"leaning": 40.0}, 0) == []
+    assert DetectGrasps.check_ports({"leaning": 90.0}, 0) == ["port 'leaning': expected degrees in [0, 90), got 90.0"]
+
+
 def test_compute_grasp_pose_does_not_widen_onto_a_neighbour():
     # A taller box 8 mm beside the target along the closing axis: no wider opening keeps a pad off it.
     target, neighbour = (0.10, -0.45, 0.02, 0.02, 0.06), (0.148, -0.45, 0.02, 0.02, 0.08)
