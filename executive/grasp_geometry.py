@@ -40,11 +40,10 @@ LEAN_MIN_DEG = 20.0
 MAX_LEAN_DEG = 45.0  # the steepest lean a tree may ask for: past it the wrist comes down nearly sideways
 LEAN_PATCH_M = 0.012  # the height profile along the closing axis that gives the lean: this far either side
 LEAN_BIN_M = 0.001
-LEAN_MIN_BINS = 10
-# The profile's curvature (1/m) above which the surface counts as curved (a ball, a lying can): across a
-# can it is 30/m; the depth noise (≤ 2 mm a pixel) fits a flat face ± 7/m.
-LEAN_MAX_CURVATURE = 15.0
-LEAN_INLIER_M = 0.0025  # bins this close to the fitted profile are the surface
+LEAN_MIN_BINS = 6  # in each half of the profile
+LEAN_LINE_RMS_M = 0.001  # a half of the profile that a line fits this well is flat (depth noise ≤ 2 mm a pixel)
+LEAN_FACE_M = 0.005  # in the leaning hand's frame, depth points this close to the top's height are the face
+LEAN_BEND_DEG = 10.0  # two flat halves sloping this differently are a curved surface (a can's: ≈ 20°)
 
 
 @dataclass(frozen=True)
@@ -82,11 +81,14 @@ def points_in_base(frame: RGBDFrame, stride: int = 2, window: tuple[int, int, in
 
 def surface_lean(frame: RGBDFrame, rect: GraspRect, depth: float, top: np.ndarray, axis: np.ndarray) -> float | None:
     """How far (rad) the surface at `top` leans along the horizontal unit axis, positive when it faces
-    towards +axis. The height profile along the axis of every depth pixel in the pads' band within
-    LEAN_PATCH_M of the centre, as the median of each LEAN_BIN_M bin (a steep side past an edge fills
-    few bins with many pixels, and must not outvote the face); a parabola through the bins, refitted to
-    those within LEAN_INLIER_M of it (the side past the edge drops out). None when too few bins remain or
-    the profile is curved (LEAN_MAX_CURVATURE)."""
+    towards +axis; None when the depth image does not show a flat face there.
+
+    The height profile along the axis of every depth pixel in the pads' band within LEAN_PATCH_M of the
+    centre, as the median of each LEAN_BIN_M bin (a steep side past an edge fills few bins with many
+    pixels, and must not outvote the face). A line is fitted to each half of the profile: a half that a
+    line does not fit (LEAN_LINE_RMS_M) holds an edge, and the other half's slope is the face's; two halves
+    that both fit but slope differently (LEAN_BEND_DEG) are a curved surface (a ball, a lying can), whose
+    slope off its crest says nothing about where the pads will touch."""
     r = int(np.ceil(LEAN_PATCH_M * frame.intrinsics.fx / depth)) + 2
     u, v = int(round(rect.cx)), int(round(rect.cy))
     pts = points_in_base(frame, stride=1, window=(u - r, v - r, u + r + 1, v + r + 1))
@@ -98,15 +100,17 @@ def surface_lean(frame: RGBDFrame, rect: GraspRect, depth: float, top: np.ndarra
     bins = [(k, heights[index == k]) for k in np.unique(index)]
     x = np.array([(k + 0.5) * LEAN_BIN_M - LEAN_PATCH_M for k, hs in bins if len(hs) >= 3])
     h = np.array([np.median(hs) for _, hs in bins if len(hs) >= 3])
-    keep = np.abs(h) < 0.03
-    for _ in range(3):
-        if keep.sum() < LEAN_MIN_BINS:
-            return None
-        fit = np.polyfit(x[keep], h[keep], 2)
-        keep = np.abs(np.polyval(fit, x) - h) < LEAN_INLIER_M
-    if keep.sum() < LEAN_MIN_BINS or abs(2 * fit[0]) > LEAN_MAX_CURVATURE:
+    halves = []
+    for side in (x <= LEAN_BIN_M, x >= -LEAN_BIN_M):
+        if side.sum() < LEAN_MIN_BINS:
+            continue
+        slope, offset = np.polyfit(x[side], h[side], 1)
+        rms = float(np.sqrt(np.mean((slope * x[side] + offset - h[side]) ** 2)))
+        if rms <= LEAN_LINE_RMS_M:
+            halves.append(float(np.arctan(slope)))
+    if not halves or (len(halves) == 2 and abs(halves[0] - halves[1]) > np.deg2rad(LEAN_BEND_DEG)):
         return None
-    return float(-np.arctan(fit[1]))  # rising towards +axis: the surface faces −axis
+    return -float(np.mean(halves))  # rising towards +axis: the surface faces −axis
 
 
 def _ray_to_plane(frame: RGBDFrame, u: float, v: float, z_plane: float) -> np.ndarray | None:
@@ -184,7 +188,7 @@ def grasp_pose_from_rect(
     rel = cloud[:, :2] - top[:2]  # every point's offset from the centre, for each closing axis tried
     lean = surface_lean(frame, rect, depth, top, axis) if lean_max_deg > 0 else None
     if _leans(lean, lean_max_deg):
-        first = _leaning(top, axis, lean, cloud, gripper, shallow)
+        first = _leaning(top, axis, lean, cloud, gripper)
     elif opening > gripper.max_opening_m + OPENING_TOLERANCE_M:
         first = GraspPose3D(
             False, f"needs an opening of {opening * 1000:.0f} mm > {gripper.max_opening_m * 1000:.0f} mm"
@@ -201,7 +205,7 @@ def grasp_pose_from_rect(
         turned = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1], 0.0])
         lean = surface_lean(frame, rect, depth, top, turned) if lean_max_deg > 0 else None
         if _leans(lean, lean_max_deg):
-            fit = _leaning(top, turned, lean, cloud, gripper, shallow)
+            fit = _leaning(top, turned, lean, cloud, gripper)
             if fit.ok:
                 return replace(fit, reason=f"closing axis turned by {turn:g}°, {fit.reason} ({first.reason})",
                                turned_deg=float(turn))
@@ -243,10 +247,11 @@ def _leans(lean: float | None, lean_max_deg: float) -> bool:
     return lean is not None and np.deg2rad(LEAN_MIN_DEG) <= abs(lean) <= np.deg2rad(lean_max_deg)
 
 
-def _leaning(top, axis, lean, cloud, gripper, shallow) -> GraspPose3D:
+def _leaning(top, axis, lean, cloud, gripper) -> GraspPose3D:
     """A leaning grasp along the horizontal `axis`, the surface at `top` leaning `lean` rad along it: the
     floor rule of `_fit` in the tilted hand frame (x the raised closing axis, height measured back up
-    the approach from the surface), at the narrowest opening that fits."""
+    the approach from the surface), at the narrowest opening that fits. Always shallow: a leaning object
+    leans on something, which may hide under its faces' lower edges where the camera cannot see."""
     deg = float(np.degrees(lean))
     yaw = float(np.arctan2(axis[1], axis[0]))
     hand = leaning_grasp(top, yaw, lean).matrix()[:3, :3]
@@ -256,7 +261,7 @@ def _leaning(top, axis, lean, cloud, gripper, shallow) -> GraspPose3D:
     # The pads close on the middle of the face: the centre moves along the raised closing axis to the
     # middle of the surface's run through it (on a leaning object the rectangle's centre is rarely there,
     # and a pad far from its face would shove the object across before the other one touches).
-    shift = _middle_of_run(along[np.abs(height) < LEAN_INLIER_M * 2], gripper.max_opening_m / 2)
+    shift = _middle_of_run(along[np.abs(height) < LEAN_FACE_M], gripper.max_opening_m / 2)
     top = top + shift * hand[:, 0]
     along = along - shift
     last = None
@@ -264,7 +269,7 @@ def _leaning(top, axis, lean, cloud, gripper, shallow) -> GraspPose3D:
         # The table's height in this frame where it is highest under a finger (the downhill finger's far edge).
         reach = o / 2 + gripper.pad_thickness_m
         table = -(top[2] - reach * abs(np.sin(lean))) / np.cos(lean)
-        last = _fit(np.zeros(3), np.array([1.0, 0.0, 0.0]), float(o), along, height, gripper, shallow, table)
+        last = _fit(np.zeros(3), np.array([1.0, 0.0, 0.0]), float(o), along, height, gripper, True, table)
         if last.ok:
             center = top - last.center[2] * hand[:, 2]
             return GraspPose3D(

@@ -62,9 +62,10 @@
       <input_port name="support_threshold" type="float" default="0.5">P(target rests on j) above this: grasp shallow, so the pads close above what it rests on</input_port>
       <input_port name="widen" type="float" default="0.0">when the fingers would land on something, try openings up to this much wider (m)</input_port>
       <input_port name="turns" type="list[float]" default="">when the rectangle does not fit, try closing axes turned by these angles (°, in [-90, 90])</input_port>
+      <input_port name="lean" type="float" default="0.0">where the surface at the centre is flat and leans 20° or more along the closing axis, come down its normal with the closing axis raised, up to this many degrees; 0: always straight down</input_port>
       <output_port name="grasp_pose" type="Pose">end-effector pose at the grasp</output_port>
       <output_port name="opening" type="float" default="{opening}">finger opening for the approach (m)</output_port>
-      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target rests on another object); with widen &gt; 0 a rectangle too narrow for the object is widened until the pads clear it; with turns, when the rectangle still does not fit, closing axes turned by those angles about its centre are searched, each at the narrowest opening the depth image allows. FAILURE when no grasp fits.</description>
+      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target rests on another object); with widen &gt; 0 a rectangle too narrow for the object is widened until the pads clear it; with turns, when the rectangle still does not fit, closing axes turned by those angles about its centre are searched, each at the narrowest opening the depth image allows; with lean, a surface leaning along the closing axis is approached down its normal. FAILURE when no grasp fits.</description>
     </Action>
     <Action ID="DetectGrasps">
       <input_port name="frame" type="RGBDFrame">the frame to detect grasps in</input_port>
@@ -72,6 +73,7 @@
       <input_port name="weights" type="str" default="csl-yolo-twin.safetensors">CSL-YOLO weights file</input_port>
       <input_port name="conf_threshold" type="float" default="0.25">csl_yolo only: keep rectangles whose objectness is above this</input_port>
       <input_port name="uncovered_only" type="bool" default="false">ground_truth only: just the grasps on objects nothing rests on (a perfect secure-grasp detector: the oracle's upper bound)</input_port>
+      <input_port name="leaning" type="float" default="0.0">ground_truth only: also rectangles across the faces of boxes leaning up to this many degrees (for ComputeGraspPose lean); 0: none</input_port>
       <output_port name="grasps" type="GraspRects">list of GraspRect, best first</output_port>
       <description>Detect grasp rectangles (x, y, h, w, θ). source=csl_yolo runs CSL-YOLO on the colour image; source=ground_truth uses the twin's geometric grasps (oracle baseline, twin only).</description>
     </Action>

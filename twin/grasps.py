@@ -161,7 +161,7 @@ def grasps_for_object(
         tilt = contact_tilt_rad(shape, rot, u)
         if tilt > MAX_CONTACT_TILT_RAD:
             if shape.kind == "box" and tilt <= max_lean_rad:
-                kept += _leaning_candidates(client, body, half, rot, center, u, offset_range, camera, g)
+                kept += _leaning_candidates(client, body, half, rot, position, u, offset_range, camera, g)
             continue
         bound = _section(half, rot, u)  # the bounding box's width along u: an upper bound of the section
         v = np.array([-u[1], u[0], 0.0])
@@ -205,7 +205,7 @@ def grasps_for_object(
     return kept
 
 
-def _leaning_candidates(client, body, half, rot, center, u, offset_range, camera, g) -> list[GraspCandidate]:
+def _leaning_candidates(client, body, half, rot, position, u, offset_range, camera, g) -> list[GraspCandidate]:
     """Rectangles across a leaning box's faces closest to u, where a ray from above meets the box first;
     the opening is its thickness there plus the clearance (the horizontal section of a leaning box is
     wider than what pads square to its faces close on)."""
@@ -213,6 +213,10 @@ def _leaning_candidates(client, body, half, rot, center, u, offset_range, camera
     width = float(2 * half[k])
     if width + 2 * g.clearance_m > g.max_opening_m:
         return []
+    # Centred under the middle of the top face (seen from above, the box's middle lies off it, to the low side).
+    up = int(np.argmax(np.abs(rot[2, :])))
+    face = position + rot[:, up] * half[up] * np.sign(rot[2, up])
+    center = np.array([face[0], face[1], 0.0])
     v = np.array([-u[1], u[0], 0.0])
     steps = int(np.ceil(offset_range / OFFSET_STEP_M)) if offset_range >= 0.004 else 0
     out = []

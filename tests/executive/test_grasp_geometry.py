@@ -71,11 +71,12 @@ def test_a_leaning_book_is_grasped_down_its_top_face_normal_and_across_its_faces
     normal = np.array([np.sin(np.radians(lean_deg)), 0.0, np.cos(np.radians(lean_deg))])
     assert approach_direction(g.pose) @ -normal > np.cos(np.radians(3.0))  # down the top face's normal
     assert abs(closing_axis(g.pose) @ normal) < 0.06  # the pads square to the book's faces
-    # the pads close on the middle of the face, 20 mm down the faces from the top
+    # the pads close on the middle of the face, reaching the minimum overlap (15 mm) down its sides: a
+    # leaning object leans on something that may hide under its faces' lower edges
     face_middle = np.array([0.0, -0.5, 0.06])
     along_face = (np.asarray(g.center) - face_middle) @ closing_axis(g.pose)
     assert abs(along_face) < 0.004
-    assert (face_middle - np.asarray(g.center)) @ normal == pytest.approx(0.02, abs=0.004)
+    assert (face_middle - np.asarray(g.center)) @ normal + 0.012 == pytest.approx(0.015, abs=0.003)
     assert 0.05 <= g.opening_m <= 0.085
 
 
