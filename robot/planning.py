@@ -10,7 +10,8 @@ by robot.validation.
 
   to_pregrasp  joint move from the current configuration to the pre-grasp pose (backed off along the approach)
   approach     straight line along the approach down to the grasp pose       → executive CLOSES the gripper
-  lift         straight up by lift_height
+  lift         back out along the approach by lift_height (straight up for a top-down grasp; a leaning
+               grasp draws the object out the way the hand came in, which the arm can also reach)
   transfer     joint move to the drop (release) pose                          → executive OPENS the gripper
   retreat      straight up by retreat_height
 
@@ -305,7 +306,7 @@ def plan_pick(
     traj, q_grasp = plan_cartesian(kin, q_pre, grasp_pose, limits, "approach", cartesian_steps)
     segments.append(_checked("approach", traj, q_pre, limits, kin, gripper_after="close"))
 
-    traj, q_lift = plan_cartesian(kin, q_grasp, offset_vertical(grasp_pose, lift_height), limits, "lift",
+    traj, q_lift = plan_cartesian(kin, q_grasp, offset_along_approach(grasp_pose, -lift_height), limits, "lift",
                                   cartesian_steps)
     segments.append(_checked("lift", traj, q_grasp, limits, kin))
 

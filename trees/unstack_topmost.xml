@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Naive baseline: pick the object whose top is highest in the depth image, ignoring who rests on
-     whom (no GrRN relations). Same ground-truth detections and grasps as the oracle, so only the
-     choice of target differs. Twin only. -->
+     whom (no GrRN relations). Same ground-truth detections and grasps as the oracle, leaning grasps
+     included, so only the choice of target differs. Twin only. -->
 <root BTCPP_format="4" main_tree_to_execute="Unstack">
   <include path="pick.xml"/>
 
@@ -15,7 +15,7 @@
         <Fallback>
           <IsPileCleared graph="{graph}"/>
           <Sequence name="PickOne">
-            <DetectGrasps source="ground_truth" frame="{frame}" grasps="{grasps}"/>
+            <DetectGrasps source="ground_truth" leaning="40" frame="{frame}" grasps="{grasps}"/>
             <Fallback>
               <Sequence>
                 <SubTree ID="PlanSecurePick" _autoremap="true"/>
@@ -41,7 +41,7 @@
         <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}"/>
-            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}"/>
+            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" lean="40"/>
             <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" plan="{plan}"/>
           </Sequence>
         </RetryUntilSuccessful>

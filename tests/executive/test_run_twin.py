@@ -137,3 +137,15 @@ def test_the_last_can_leaves_the_opened_hand():
     # between the "open" fingers after the release and rode away with the retreat: not cleared.
     summary = run_twin_episode(ORACLE, 3_000_006, (3, 5), write_log=False)
     assert summary.cleared and summary.insecure_picks == 0, summary
+
+
+@pytest.mark.slow
+def test_a_book_lying_across_two_mugs_is_picked_with_a_leaning_grasp(tmp_path):
+    # Pile 3,300,016: the only object nothing rests on is a book lying 33° across two mugs. Pads coming
+    # straight down would squeeze its leaning faces, so no straight grasp is offered, and the oracle gave
+    # up without a pick. A leaning grasp comes down the book's top face normal, its pads square to the faces.
+    summary = run_twin_episode(ORACLE, 3_300_016, (3, 6), log_path=tmp_path / "run.mcap")
+    assert summary.cleared and summary.insecure_picks == 0, summary
+    first = summary.pick_records[0]
+    assert first["picked_label"] == "book" and first["held"]
+    assert 25.0 <= abs(first["lean_deg"]) <= 40.0

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from robot.grasp_pose import approach_direction, tilted_grasp, top_down_grasp
+from robot.grasp_pose import approach_direction, leaning_grasp, tilted_grasp, top_down_grasp
 from robot.kinematics import HOME_Q, OBSERVE_Q, Kinematics
 from robot.limits import load_limits
 from robot.planning import PlanError, calculate_segment, plan_cartesian, plan_pick, plan_segment, sample_segment
@@ -74,12 +74,14 @@ def _pile_grasp(i: int, rng: np.random.Generator):
     r, a = 0.15 * math.sqrt(rng.uniform()), rng.uniform(0, 2 * math.pi)
     c = [r * math.cos(a), -0.5 + r * math.sin(a), rng.uniform(0.03, 0.08)]
     yaw = rng.uniform(-math.pi / 2, math.pi / 2)
-    return top_down_grasp(c, yaw) if i % 2 == 0 else tilted_grasp(c, yaw, rng.uniform(0.0, 0.3))
+    if i % 3 == 2:
+        return leaning_grasp(c, yaw, rng.choice([-1, 1]) * rng.uniform(0.35, 0.6))
+    return top_down_grasp(c, yaw) if i % 3 == 0 else tilted_grasp(c, yaw, rng.uniform(0.0, 0.3))
 
 
 def test_pick_plan_segments_are_ordered_continuous_and_valid(kin, limits):
     rng = np.random.default_rng(42)
-    for i in range(4):
+    for i in range(6):
         grasp = _pile_grasp(i, rng)
         plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits)
         assert plan.names == ["to_pregrasp", "approach", "lift", "transfer", "retreat"]
@@ -89,12 +91,14 @@ def test_pick_plan_segments_are_ordered_continuous_and_valid(kin, limits):
             np.testing.assert_allclose(seg.trajectory.positions[0], q_before, atol=1e-12)
             assert validate(seg.trajectory, q_before, limits, kin).ok
             q_before = seg.trajectory.positions[-1]
-        # the approach ends at the grasp pose; the lift goes straight up; the transfer ends at the drop
+        # the approach ends at the grasp pose; the lift retraces it (straight up when top-down); the transfer
+        # ends at the drop
         grasp_t = kin.fk(plan["approach"].trajectory.positions[-1])
         np.testing.assert_allclose(grasp_t[:3, 3], plan.grasp_pose.position, atol=1e-3)
         np.testing.assert_allclose(grasp_t[:3, 2], approach_direction(plan.grasp_pose), atol=1e-2)
         lift_t = kin.fk(plan["lift"].trajectory.positions[-1])
-        np.testing.assert_allclose(lift_t[:3, 3], plan.grasp_pose.position + [0, 0, 0.15], atol=1e-3)
+        back_out = plan.grasp_pose.position - 0.15 * approach_direction(plan.grasp_pose)
+        np.testing.assert_allclose(lift_t[:3, 3], back_out, atol=1e-3)
         np.testing.assert_allclose(kin.fk(plan.q_drop)[:3, 3], DROP.position, atol=1e-3)
 
 
