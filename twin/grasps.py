@@ -14,9 +14,9 @@ angle around a standing can or a ball, across a lying cylinder). A candidate is 
   out onto the pile below.
 The hand approaches pre-shaped to the rectangle's opening, which is what the footprints assume.
 With `max_lean_rad` (the oracle's option, never the training labels'), a box whose gripped faces lean
-more than that but no more than max_lean_rad also gets a rectangle, at the box's thickness across those
-faces: a leaning grasp (executive.grasp_geometry) comes down the top face's normal and checks its own fit
-in the depth image.
+more than those 20° but no more than max_lean_rad also gets rectangles, centred on its top face and as
+wide as the box is thick across those faces: a leaning grasp (executive.grasp_geometry) comes down the
+top face's normal and checks its own fit in the depth image.
 The kept grasp is projected into the image as a grasp-side rectangle (x, y, h, w, θ) whose w is the
 opening before closing and h the pad width. `GraspCandidate` keeps the 3-D grasp for the oracle.
 """
