@@ -41,9 +41,10 @@ MAX_LEAN_DEG = 45.0  # the steepest lean a tree may ask for: past it the wrist c
 LEAN_PATCH_M = 0.012  # the height profile along the closing axis that gives the lean: this far either side
 LEAN_BIN_M = 0.001
 LEAN_MIN_BINS = 6  # in each half of the profile
-LEAN_LINE_RMS_M = 0.001  # a half of the profile that a line fits this well is flat (depth noise ≤ 2 mm a pixel)
+LEAN_LINE_RMS_M = 0.0015  # a half of the profile that a line fits this well is flat (depth noise ≤ 2 mm a pixel)
 LEAN_FACE_M = 0.005  # in the leaning hand's frame, depth points this close to the top's height are the face
-LEAN_BEND_DEG = 10.0  # two flat halves sloping this differently are a curved surface (a can's: ≈ 20°)
+LEAN_BEND_DEG = 10.0  # two flat halves sloping this differently are a curved surface (a can's: ≈ 20-30°) ...
+LEAN_EDGE_DEG = 45.0  # ... or, this differently, an edge between two faces (a box's: ≈ 90°)
 
 
 @dataclass(frozen=True)
@@ -88,7 +89,9 @@ def surface_lean(frame: RGBDFrame, rect: GraspRect, depth: float, top: np.ndarra
     pixels, and must not outvote the face). A line is fitted to each half of the profile: a half that a
     line does not fit (LEAN_LINE_RMS_M) holds an edge, and the other half's slope is the face's; two halves
     that both fit but slope differently (LEAN_BEND_DEG) are a curved surface (a ball, a lying can), whose
-    slope off its crest says nothing about where the pads will touch."""
+    slope off its crest says nothing about where the pads will touch, unless they bend as sharply as an
+    edge between two faces (LEAN_EDGE_DEG: the centre on a leaning box's upper edge), where the flatter
+    one is the top face."""
     r = int(np.ceil(LEAN_PATCH_M * frame.intrinsics.fx / depth)) + 2
     u, v = int(round(rect.cx)), int(round(rect.cy))
     pts = points_in_base(frame, stride=1, window=(u - r, v - r, u + r + 1, v + r + 1))
@@ -108,8 +111,14 @@ def surface_lean(frame: RGBDFrame, rect: GraspRect, depth: float, top: np.ndarra
         rms = float(np.sqrt(np.mean((slope * x[side] + offset - h[side]) ** 2)))
         if rms <= LEAN_LINE_RMS_M:
             halves.append(float(np.arctan(slope)))
-    if not halves or (len(halves) == 2 and abs(halves[0] - halves[1]) > np.deg2rad(LEAN_BEND_DEG)):
+    if not halves:
         return None
+    if len(halves) == 2:
+        bend = abs(halves[0] - halves[1])
+        if bend > np.deg2rad(LEAN_EDGE_DEG):  # the centre on an edge: the top face is the flatter side
+            halves = [min(halves, key=abs)]
+        elif bend > np.deg2rad(LEAN_BEND_DEG):
+            return None
     return -float(np.mean(halves))  # rising towards +axis: the surface faces −axis
 
 

@@ -102,3 +102,18 @@ def test_a_flat_or_curved_top_is_not_leaned_on():
     g = grasp_pose_from_rect(_rect_at(off, -0.5, 0.033 + np.sqrt(0.033**2 - off**2), 0.08), _frame_with_heights(can),
                              lean_max_deg=40.0)
     assert g.lean_deg is None
+
+
+def test_a_rectangle_centred_on_a_leaning_books_upper_edge_leans_with_its_top_face():
+    # The top face rises at 30° towards the edge; past it the book's side falls away at 60°. The flatter
+    # side is the top face, and the pads close on the middle of the face, not on the edge.
+    lean = np.radians(30.0)
+
+    def ridge(x, y):
+        on = (x > -0.05) & (x < 0.03) & (np.abs(y + 0.5) < 0.08)
+        return np.where(on, np.where(x <= 0, 0.08 + np.tan(lean) * x, 0.08 - np.tan(np.pi / 2 - lean) * x), 0.0)
+
+    g = grasp_pose_from_rect(_rect_at(0.0, -0.5, 0.08, 0.07), _frame_with_heights(ridge), lean_max_deg=40.0)
+    assert g.ok, g.reason
+    assert abs(g.lean_deg) == pytest.approx(30.0, abs=4.0)
+    assert g.center[0] < -0.01  # moved down the face, off the edge
