@@ -56,7 +56,7 @@ class GraspPose3D:
     yaw_rad: float = 0.0
     opening_m: float = 0.0
     top_z: float = 0.0
-    floor_z: float = 0.0
+    floor_z: float = 0.0  # under the fingers; for a leaning grasp, a height up its approach in its tilted frame
     widened: bool = False  # it fits only with a wider opening than the rectangle's
     turned_deg: float | None = None  # it fits only with the closing axis turned by this much (see turns_deg)
     lean_deg: float | None = None  # a leaning grasp: the closing axis raised by this much (see lean_max_deg)
