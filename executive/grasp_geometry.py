@@ -80,29 +80,33 @@ def points_in_base(frame: RGBDFrame, stride: int = 2, window: tuple[int, int, in
     return pts @ t[:3, :3].T + t[:3, 3]
 
 
-def surface_lean(frame: RGBDFrame, rect: GraspRect, depth: float, top: np.ndarray, axis: np.ndarray) -> float | None:
+def lean_patch(frame: RGBDFrame, rect: GraspRect, depth: float) -> np.ndarray:
+    """Every depth pixel round the rectangle's centre, in the base frame, far enough out for `surface_lean`."""
+    r = int(np.ceil(LEAN_PATCH_M * frame.intrinsics.fx / depth)) + 2
+    u, v = int(round(rect.cx)), int(round(rect.cy))
+    return points_in_base(frame, stride=1, window=(u - r, v - r, u + r + 1, v + r + 1))
+
+
+def surface_lean(patch: np.ndarray, top: np.ndarray, axis: np.ndarray) -> float | None:
     """How far (rad) the surface at `top` leans along the horizontal unit axis, positive when it faces
     towards +axis; None when the depth image does not show a flat face there.
 
-    The height profile along the axis of every depth pixel in the pads' band within LEAN_PATCH_M of the
-    centre, as the median of each LEAN_BIN_M bin (a steep side past an edge fills few bins with many
-    pixels, and must not outvote the face). A line is fitted to each half of the profile: a half that a
+    The height profile along the axis of the `patch` points (`lean_patch`) in the pads' band within
+    LEAN_PATCH_M of the centre, as the median of each LEAN_BIN_M bin (a steep side past an edge fills few
+    bins with many pixels, and must not outvote the face). A line is fitted to each half of the profile: a half that a
     line does not fit (LEAN_LINE_RMS_M) holds an edge, and the other half's slope is the face's; two halves
     that both fit but slope differently (LEAN_BEND_DEG) are a curved surface (a ball, a lying can), whose
     slope off its crest says nothing about where the pads will touch, unless they bend as sharply as an
     edge between two faces (LEAN_EDGE_DEG: the centre on a leaning box's upper edge), where the flatter
     one is the top face."""
-    r = int(np.ceil(LEAN_PATCH_M * frame.intrinsics.fx / depth)) + 2
-    u, v = int(round(rect.cx)), int(round(rect.cy))
-    pts = points_in_base(frame, stride=1, window=(u - r, v - r, u + r + 1, v + r + 1))
-    rel = pts[:, :2] - top[:2]
+    rel = patch[:, :2] - top[:2]
     along, across = rel @ axis[:2], rel @ np.array([-axis[1], axis[0]])
     near = (np.abs(along) < LEAN_PATCH_M) & (np.abs(across) <= KG2.pad_width_m / 2)
     index = np.floor((along[near] + LEAN_PATCH_M) / LEAN_BIN_M).astype(int)
-    heights = pts[near, 2] - top[2]
-    bins = [(k, heights[index == k]) for k in np.unique(index)]
-    x = np.array([(k + 0.5) * LEAN_BIN_M - LEAN_PATCH_M for k, hs in bins if len(hs) >= 3])
-    h = np.array([np.median(hs) for _, hs in bins if len(hs) >= 3])
+    heights = patch[near, 2] - top[2]
+    bins = [(k, hs) for k in np.unique(index) if len(hs := heights[index == k]) >= 3]
+    x = np.array([(k + 0.5) * LEAN_BIN_M - LEAN_PATCH_M for k, _ in bins])
+    h = np.array([np.median(hs) for _, hs in bins])
     halves = []
     for side in (x <= LEAN_BIN_M, x >= -LEAN_BIN_M):
         if side.sum() < LEAN_MIN_BINS:
@@ -195,7 +199,8 @@ def grasp_pose_from_rect(
     axis /= opening
     cloud = points_in_base(frame) if cloud is None else cloud
     rel = cloud[:, :2] - top[:2]  # every point's offset from the centre, for each closing axis tried
-    lean = surface_lean(frame, rect, depth, top, axis) if lean_max_deg > 0 else None
+    patch = lean_patch(frame, rect, depth) if lean_max_deg > 0 else None  # one patch for every axis tried
+    lean = surface_lean(patch, top, axis) if patch is not None else None
     if _leans(lean, lean_max_deg):
         first = _leaning(top, axis, lean, cloud, gripper)
     elif opening > gripper.max_opening_m + OPENING_TOLERANCE_M:
@@ -212,7 +217,7 @@ def grasp_pose_from_rect(
     for turn in turns_deg:
         c, s = np.cos(np.deg2rad(turn)), np.sin(np.deg2rad(turn))
         turned = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1], 0.0])
-        lean = surface_lean(frame, rect, depth, top, turned) if lean_max_deg > 0 else None
+        lean = surface_lean(patch, top, turned) if patch is not None else None
         if _leans(lean, lean_max_deg):
             fit = _leaning(top, turned, lean, cloud, gripper)
             if fit.ok:

@@ -165,10 +165,7 @@ def grasps_for_object(
             continue
         bound = _section(half, rot, u)  # the bounding box's width along u: an upper bound of the section
         v = np.array([-u[1], u[0], 0.0])
-        # Along a long object, a grasp every OFFSET_STEP_M: a neighbour leaning on one end leaves the rest free.
-        steps = int(np.ceil(offset_range / OFFSET_STEP_M)) if offset_range >= 0.004 else 0
-        offsets = np.linspace(-offset_range, offset_range, 2 * steps + 1) if steps else [0.0]
-        for off in offsets:
+        for off in _offsets(offset_range):
             c = center + v * off
             hit_body, top_z = _ray_hits(client, np.array([[c[0], c[1], RAY_TOP_Z]]), np.array([[c[0], c[1], -0.1]]))[0]
             if hit_body != body:
@@ -205,6 +202,13 @@ def grasps_for_object(
     return kept
 
 
+def _offsets(offset_range: float) -> np.ndarray | list[float]:
+    """Grasp centres along a long object, one every OFFSET_STEP_M either side of the middle: a neighbour
+    leaning on one end leaves the rest free."""
+    steps = int(np.ceil(offset_range / OFFSET_STEP_M)) if offset_range >= 0.004 else 0
+    return np.linspace(-offset_range, offset_range, 2 * steps + 1) if steps else [0.0]
+
+
 def _leaning_candidates(client, body, half, rot, position, u, offset_range, camera, g) -> list[GraspCandidate]:
     """Rectangles across a leaning box's faces closest to u, where a ray from above meets the box first;
     the opening is its thickness there plus the clearance (the horizontal section of a leaning box is
@@ -218,9 +222,8 @@ def _leaning_candidates(client, body, half, rot, position, u, offset_range, came
     face = position + rot[:, up] * half[up] * np.sign(rot[2, up])
     center = np.array([face[0], face[1], 0.0])
     v = np.array([-u[1], u[0], 0.0])
-    steps = int(np.ceil(offset_range / OFFSET_STEP_M)) if offset_range >= 0.004 else 0
     out = []
-    for off in np.linspace(-offset_range, offset_range, 2 * steps + 1) if steps else [0.0]:
+    for off in _offsets(offset_range):
         c = center + v * off
         hit_body, top_z = _ray_hits(client, np.array([[c[0], c[1], RAY_TOP_Z]]), np.array([[c[0], c[1], -0.1]]))[0]
         if hit_body != body:

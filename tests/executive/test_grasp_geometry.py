@@ -83,8 +83,8 @@ def test_a_leaning_book_is_grasped_down_its_top_face_normal_and_across_its_faces
 def test_without_lean_the_book_is_grasped_straight_down():
     g = grasp_pose_from_rect(_rect_at(0.0, -0.5, 0.06, 0.08), _frame_with_heights(_leaning_book(30.0)))
     assert g.lean_deg is None
-    if g.ok:
-        np.testing.assert_allclose(approach_direction(g.pose), [0, 0, -1], atol=1e-9)
+    assert g.ok, g.reason
+    np.testing.assert_allclose(approach_direction(g.pose), [0, 0, -1], atol=1e-9)
 
 
 def test_a_flat_or_curved_top_is_not_leaned_on():
