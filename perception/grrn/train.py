@@ -195,10 +195,22 @@ def save_checkpoint(ckpt_dir: Path, model: GrRN, opt: torch.optim.Optimizer, sta
     return target
 
 
-def _check_same_config(saved_config: dict, cfg: GrrnConfig, what: str) -> None:
-    """The network must be the same; only the schedule's length (epochs, lr drop) may change."""
-    saved = {k: v for k, v in saved_config.items() if k not in ("epochs", "lr_drop_epoch")}
-    now = {k: v for k, v in cfg.to_dict().items() if k not in ("epochs", "lr_drop_epoch")}
+# Fields that shape only the training, not the network: fine-tuning shipped weights (--init) may
+# change them (a heavier class loss, a lower learning rate), so such a run goes on from the card.
+FINE_TUNE_FIELDS = frozenset(
+    {"lr", "lr_backbone", "lr_offsets_mult", "lr_phase2", "weight_decay", "clip_max_norm", "hflip", "jitter"}
+    | {f"loss_{k}" for k in ("class", "bbox", "giou", "adj")}
+    | {f"cost_{k}" for k in ("class", "bbox", "giou")}
+)
+
+
+def _check_same_config(
+    saved_config: dict, cfg: GrrnConfig, what: str, may_change: frozenset[str] = frozenset()
+) -> None:
+    """The network must be the same; only the schedule's length (epochs, lr drop) and `may_change` may differ."""
+    free = {"epochs", "lr_drop_epoch"} | may_change
+    saved = {k: v for k, v in saved_config.items() if k not in free}
+    now = {k: v for k, v in cfg.to_dict().items() if k not in free}
     if saved != now:
         diff = sorted(k for k in set(saved) | set(now) if saved.get(k) != now.get(k))
         raise weights_io.WeightsError(f"{what} another config (fields {diff})")
@@ -227,9 +239,10 @@ def load_checkpoint(ckpt_dir: Path, model: GrRN, opt: torch.optim.Optimizer, cfg
 def load_init_weights(path: Path, model: GrRN, cfg: GrrnConfig) -> dict:
     """Load shipped weights into `model` to go on training them; returns the training state their card
     records (epochs done, history, steps, seconds), so the schedule and the history continue. The optimizer
-    starts afresh: a weights file holds no optimizer state (its checkpoints may be gone)."""
+    starts afresh: a weights file holds no optimizer state (its checkpoints may be gone). Fields that shape
+    only the training (FINE_TUNE_FIELDS: loss weights, matching costs, learning rates, augmentation) may differ."""
     card = weights_io.read_card(path)
-    _check_same_config(card["config"], cfg, f"{weights_io.card_path(path)}: --init weights use")
+    _check_same_config(card["config"], cfg, f"{weights_io.card_path(path)}: --init weights use", FINE_TUNE_FIELDS)
     state = weights_io.load_tensors(path)
     weights_io.check_state_dict(model, state, str(path))
     model.load_state_dict(state)

@@ -104,6 +104,11 @@ def test_init_continues_shipped_weights_and_their_history(tmp_path, piles):
     with pytest.raises(weights_io.WeightsError, match=r"another config \(fields \['hidden'"):
         train(_opts(tmp_path, piles, "other", epochs=2, init=tmp_path / "shipped.safetensors", batch_size=2,
                     max_steps=1, overrides={"hidden": 96}))
+    # Fine-tuning may change what shapes only the training (loss weights, learning rates), not the network.
+    tuned = train(_opts(tmp_path, piles, "tuned", epochs=2, init=tmp_path / "shipped.safetensors", batch_size=2,
+                        max_steps=1, overrides={"phase1_epochs": 1, "loss_class": 5.0, "lr": 1e-4}))
+    assert [h["epoch"] for h in tuned["training"]["history"]] == [1, 2]
+    assert (tuned["config"]["loss_class"], tuned["config"]["lr"]) == (5.0, 1e-4)
 
 
 def test_checkpoint_guards(tmp_path, piles):
