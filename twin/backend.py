@@ -166,7 +166,7 @@ class TwinGripper:
         self.joints = [jm[n] for n in FINGER_JOINTS]
         self._target = 0.0
         self._closing = False
-        self._command = 0.0
+        self._command = np.zeros(2)  # per finger: where its motor is told to be now
         self._force = FINGER_OPEN_FORCE_N
         self._latched: list[float | None] = [None, None]  # per finger: the frozen command
         for j in self.joints:
@@ -179,12 +179,12 @@ class TwinGripper:
         # The hand's speed limit: the commanded position walks towards the target at FINGER_SPEED_M_S
         # (PyBullet's maxJointVelocity would limit every joint of the arm, not just the fingers).
         step = FINGER_SPEED_M_S * DT
-        self._command = float(np.clip(self._target, self._command - step, self._command + step))
-        commands = [self._command, self._command]
+        self._command = np.clip(self._target, self._command - step, self._command + step)
+        commands = [float(c) for c in self._command]
         if self._closing:
             q, dq = self.finger_positions(), self.finger_velocities()
             for k in range(2):
-                stalled = abs(dq[k]) < STALL_SPEED_M_S and self._command - q[k] > FINGER_LATCH_SQUEEZE_M
+                stalled = abs(dq[k]) < STALL_SPEED_M_S and self._command[k] - q[k] > FINGER_LATCH_SQUEEZE_M
                 if self._latched[k] is None and stalled:
                     self._latched[k] = float(q[k]) + FINGER_LATCH_SQUEEZE_M
                 if self._latched[k] is not None:
@@ -203,11 +203,18 @@ class TwinGripper:
     def open(self, width_m: float | None = None) -> None:
         """Open fully, or to a gap of width_m between the pads (the pre-shape before an approach)."""
         gap = KG2.max_opening_m if width_m is None else float(np.clip(width_m, 0.0, KG2.max_opening_m))
-        self._target, self._force, self._closing = (KG2.max_opening_m - gap) / 2, FINGER_OPEN_FORCE_N, False
-        self._latched = [None, None]
+        self._start((KG2.max_opening_m - gap) / 2, FINGER_OPEN_FORCE_N, closing=False)
 
     def close(self, force_limit_n: float) -> None:
-        self._target, self._force, self._closing = FINGER_CLOSED_M, float(force_limit_n), True
+        self._start(FINGER_CLOSED_M, float(force_limit_n), closing=True)
+
+    def _start(self, target: float, force: float, closing: bool) -> None:
+        # Each finger's ramp starts where that finger is. Started from the last command instead (the
+        # closing ramp runs on to fully closed behind a finger stalled on the object), an opening hand
+        # first squeezed the object with the opening force and only began to open half a second later,
+        # by when Release had already seen still fingers and the arm was retreating.
+        self._command = np.clip(self.finger_positions(), 0.0, FINGER_CLOSED_M)
+        self._target, self._force, self._closing = target, force, closing
         self._latched = [None, None]
 
     def finger_positions(self) -> np.ndarray:
@@ -219,7 +226,12 @@ class TwinGripper:
         return np.array([s[1] for s in states])
 
     def is_moving(self) -> bool:
-        return bool(np.any(np.abs(self.finger_velocities()) > 1e-3))
+        """A finger moves, or is still on its way: its ramp has not reached the target and it has not
+        latched on an object (a finger can stand still for a moment after a command, before its motor
+        overcomes the contact it was pressed into)."""
+        if np.any(np.abs(self.finger_velocities()) > 1e-3):
+            return True
+        return any(self._latched[k] is None and abs(self._command[k] - self._target) > 1e-6 for k in range(2))
 
     @property
     def commanded_shut(self) -> bool:

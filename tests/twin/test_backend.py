@@ -119,3 +119,19 @@ def test_a_held_box_stays_between_the_fingers_through_the_transfer(twin):
     assert worst < 0.004, f"a finger was pushed {worst * 1000:.1f} mm while carrying"
     p = world.pose(can.body)[0]
     assert np.linalg.norm(p[:2] - np.array([0.3, 0.25])) < 0.03, "the can arrived above the drop zone"
+
+    # Opening lets go at once: no squeeze first, and the hand reports moving until the fingers are open,
+    # so a Release waiting for still fingers cannot finish before the object is free.
+    gap_held = 0.085 - backend.gripper.finger_positions().sum()
+    backend.gripper.open()
+    backend.clock.advance(2 / 240)
+    assert backend.gripper.is_moving()
+    backend.clock.advance(0.1)
+    assert 0.085 - backend.gripper.finger_positions().sum() > gap_held + 0.003, "the fingers began to open"
+    waited = 0.0
+    while backend.gripper.is_moving() and waited < 2.0:
+        backend.clock.advance(1 / 240)
+        waited += 1 / 240
+    assert 0.085 - backend.gripper.finger_positions().sum() == pytest.approx(0.085, abs=0.002)
+    backend.clock.advance(0.5)
+    assert world.in_tray(can.body), "the released can fell into the tray"
