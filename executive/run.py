@@ -41,6 +41,7 @@ class RunSummary:
     retries: int = 0
     log: str = ""
     pick_records: list[dict] = field(default_factory=list)
+    left: dict[str, int] = field(default_factory=dict)  # twin: where the objects not in the tray ended
 
     def public(self) -> dict:
         """The summary `executive run --json` prints."""

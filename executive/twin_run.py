@@ -97,6 +97,7 @@ def run_twin_episode(
             retries=recorder.plan_failures,
             log=str(logger.path) if logger else "",
             pick_records=recorder.pick_records,
+            left=episode.objects_left(),
         )
         if logger:
             logger.log(int(ctx.backend.clock.now() * 1e9), "info", f"summary: {summary.public()}")

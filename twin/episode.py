@@ -24,6 +24,7 @@ from twin.world import PILE_CENTER, World, WorldObject
 
 INSECURE_MOVE_M = 0.02
 INSECURE_TILT_RAD = np.deg2rad(20.0)
+LEFT_PLACES = ("pile", "hand", "table", "floor")  # where an object not in the tray can be (objects_left)
 
 
 def tilt_between(q0: np.ndarray, q1: np.ndarray) -> float:
@@ -174,6 +175,26 @@ class TwinEpisode:
 
     def removed_count(self) -> int:
         return sum(self.world.in_tray(o.body) for o in self.world.objects)
+
+    def objects_left(self) -> dict[str, int]:
+        """Where the objects not in the tray are: {"pile": …, "hand": …, "table": …, "floor": …}. "hand":
+        touching the arm (hanging on a finger after the hand opened); "pile": in the pile area the camera
+        watches; "table": elsewhere on the table (dropped on the way, knocked out of the pile area); "floor":
+        fallen off the table. A run can end SUCCESS with objects on the hand or the table: the camera sees
+        only the pile area."""
+        left = dict.fromkeys(LEFT_PLACES, 0)
+        in_pile = {o.body for o in self.pile_objects()}
+        for o in self.world.objects:
+            if self.world.in_tray(o.body):
+                continue
+            if self.world.pose(o.body)[0][2] < -0.05:
+                place = "floor"
+            elif pb.getContactPoints(bodyA=self.world.arm, bodyB=o.body, physicsClientId=self.world.client):
+                place = "hand"
+            else:
+                place = "pile" if o.body in in_pile else "table"
+            left[place] += 1
+        return left
 
     def fallen_off(self) -> list[WorldObject]:
         return [o for o in self.world.objects if self.world.pose(o.body)[0][2] < -0.05]

@@ -89,7 +89,22 @@ def aggregate(records: list[dict]) -> dict:
         "insecure_by_grasp": insecure_by_grasp([p for r in records for p in r.get("pick_records", [])]),
         "insecure_by_target": insecure_by_target([p for r in records for p in r.get("pick_records", [])]),
         "failed_by_grasp": failed_by_grasp([p for r in records for p in r.get("pick_records", [])]),
+        "objects_left": objects_left(records),
+        # the tree saw the pile area empty, yet an object is not in the tray (on the hand, dropped on the way)
+        "piles_done_not_cleared": sum(r["status"] == "SUCCESS" and not r["cleared"] for r in records),
     }
+
+
+def objects_left(records: list[dict]) -> dict[str, int]:
+    """{place: objects} summed over the episodes: where the objects not in the tray ended (see
+    twin.episode.TwinEpisode.objects_left). Episodes recorded before this was kept count for nothing."""
+    from twin.episode import LEFT_PLACES  # twin (pybullet) loads only when a benchmark runs
+
+    totals = dict.fromkeys(LEFT_PLACES, 0)
+    for r in records:
+        for place, n in r.get("left", {}).items():
+            totals[place] = totals.get(place, 0) + n
+    return totals
 
 
 def grasp_kind(pick: dict) -> str | None:

@@ -52,7 +52,29 @@ def markdown_table(result: dict) -> str:
         "rested on it, a perception or choice mistake; free: nothing did, so what moved was pushed, dragged or "
         "lost its support):",
     )
+    rows += _left_table(result)
     return "\n".join(rows) + "\n"
+
+
+def _left_table(result: dict) -> list[str]:
+    """Where each tree's objects not in the tray ended (places in twin.episode.LEFT_PLACES order), and the
+    piles it called done that were not cleared; nothing for results recorded before this was kept."""
+    places = next((list(a["objects_left"]) for a in result["trees"].values() if a.get("objects_left")), [])
+    if not places:
+        return []
+    rows = [
+        "",
+        "Where the objects not in the tray ended (hand: hanging on the open hand; table: dropped on the way or "
+        "knocked out of the pile area; done, not cleared: piles the tree ended with SUCCESS, the pile area empty):",
+        "",
+        "| tree | " + " | ".join(places) + " | done, not cleared |",
+        "|---" * (len(places) + 2) + "|",
+    ]
+    for tree, a in result["trees"].items():
+        left = a.get("objects_left", {})
+        counts = " | ".join(str(left.get(k, 0)) for k in places)
+        rows.append(f"| `{Path(tree).name}` | {counts} | {a.get('piles_done_not_cleared', 0)} |")
+    return rows
 
 
 def _split_table(result: dict, key: str, kinds: tuple[str, ...], intro: str) -> list[str]:

@@ -43,7 +43,14 @@ def test_two_scene_smoke_run(tmp_path, capsys):
     assert any(p.get("held") for p in picks)
     assert sum(f for f, _ in a["failed_by_grasp"].values()) == a["failed_grasps"]
     assert all(p["turned_deg"] is None for p in picks)
+    # Every object is in the tray or somewhere named; a pile called done yet not cleared is counted.
+    for r in records:
+        assert set(r["left"]) == {"pile", "hand", "table", "floor"}
+        assert r["removed"] + sum(r["left"].values()) == r["objects"]
+    assert a["objects_left"] == {k: sum(r["left"][k] for r in records) for k in ("pile", "hand", "table", "floor")}
+    assert a["piles_done_not_cleared"] == sum(r["status"] == "SUCCESS" and not r["cleared"] for r in records)
     assert "unstack_oracle.xml" in (out / "results.md").read_text()
+    assert "done, not cleared" in (out / "results.md").read_text()
     assert (out / "unstack.png").stat().st_size > 0
 
 
@@ -142,3 +149,24 @@ def test_failed_grasps_are_counted_by_kind_over_the_picks_that_were_checked():
         "shallow": [0, 0],
         "as_detected": [1, 1],
     }
+
+
+def test_objects_left_and_piles_done_not_cleared_add_up_over_episodes():
+    from executive.bench.unstack import aggregate
+    from executive.bench.unstack_report import markdown_table
+
+    def episode(status, cleared, left):
+        return {"cleared": cleared, "removed": 3 - sum(left.values()), "objects": 3, "insecure_picks": 0,
+                "failed_grasps": 0, "wall_s": 1.0, "sim_s": 1.0, "picks": 3, "retries": 0, "ticks": 5,
+                "status": status, "secure_order_exists": True, "pick_records": [], "left": left}
+
+    records = [
+        episode("SUCCESS", True, {"pile": 0, "hand": 0, "table": 0, "floor": 0}),
+        episode("SUCCESS", False, {"pile": 0, "hand": 1, "table": 0, "floor": 0}),  # it hangs on the open hand
+        episode("FAILURE", False, {"pile": 1, "hand": 0, "table": 1, "floor": 0}),
+    ]
+    records.append({k: v for k, v in records[0].items() if k != "left"})  # recorded before "left" was kept
+    a = aggregate(records)
+    assert a["objects_left"] == {"pile": 1, "hand": 1, "table": 1, "floor": 0}
+    assert a["piles_done_not_cleared"] == 1
+    assert "| `unstack.xml` | 1 | 1 | 1 | 0 | 1 |" in markdown_table({"trees": {"trees/unstack.xml": a}})
