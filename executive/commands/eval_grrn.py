@@ -3,8 +3,10 @@
     executive eval grrn --data DIR [--weights FILE] [--json] [--limit N] [--update-card]
 
 prints {"OR": …, "OP": …, "RR": …, "RP": …, "IA": …, "IA_by_count": {"2": [correct, total], …},
-"images": n} with --json, a table otherwise; --update-card stores the numbers in the weights'
-card under metrics[<dataset split>]. Also runnable alone: `python -m executive.commands.eval_grrn …`.
+"images": n, "objects_by_outcome": {"found": n, "low_score": n, "wrong_class": n, "loose_box": n,
+"missed": n}} with --json (why objects are missed: perception.metrics.object_outcomes), a table
+otherwise; --update-card stores the numbers in the weights' card under metrics[<dataset split>].
+Also runnable alone: `python -m executive.commands.eval_grrn …`.
 """
 
 from __future__ import annotations
@@ -71,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
             + " ".join(f"{result[k]:>6.3f}" for k in ("OR", "OP", "RR", "RP", "IA"))
             + f"  {ia_x}"
         )
+        print("objects: " + ", ".join(f"{k.replace('_', ' ')} {n}" for k, n in result["objects_by_outcome"].items()))
     return 0
 
 

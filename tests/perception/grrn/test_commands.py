@@ -28,8 +28,12 @@ def test_eval_prints_the_metrics_json_and_updates_the_card(piles, random_weights
                          "--update-card"])  # fmt: skip
     assert rc == 0
     result = json.loads(capsys.readouterr().out)
-    assert set(result) == {"OR", "OP", "RR", "RP", "IA", "IA_by_count", "images"}
+    assert set(result) == {"OR", "OP", "RR", "RP", "IA", "IA_by_count", "images", "objects_by_outcome"}
     assert result["images"] == 8
+    # Every ground-truth object gets one outcome; at threshold 0 none can be "low_score".
+    outcomes = result["objects_by_outcome"]
+    assert set(outcomes) == {"found", "low_score", "wrong_class", "loose_box", "missed"}
+    assert sum(outcomes.values()) >= 8 and outcomes["low_score"] == 0
     assert all(0.0 <= result[k] <= 1.0 for k in ("OR", "OP", "RR", "RP", "IA"))
     assert sum(t for _, t in result["IA_by_count"].values()) == 8
     assert result["OP"] < 0.5  # 10 random queries per image kept at threshold 0: mostly false

@@ -122,3 +122,25 @@ def test_empty_dataset_reports_zeros():
         "IA_by_count": {},
         "images": 0,
     }
+
+
+def test_each_object_gets_the_reason_it_is_or_is_not_found():
+    from perception.metrics.object_outcomes import object_outcomes
+
+    boxes = np.array([[0, 0, 40, 40], [100, 0, 140, 40], [200, 0, 240, 40], [300, 0, 340, 40], [400, 0, 440, 40]],
+                     dtype=float)
+    labels = ["can", "mug", "cup", "box", "ball"]
+    dets = [
+        Detection((1, 1, 41, 41), "can", 0.8),  # found
+        Detection((100, 0, 140, 40), "mug", 0.4),  # right box and class, below the threshold
+        Detection((100, 0, 141, 40), "cup", 0.9),  # (a confident duplicate of the wrong class: mug still low_score)
+        Detection((200, 0, 240, 40), "plate", 0.9),  # only the wrong class on the cup
+        Detection((300, 0, 352, 40), "box", 0.9),  # IoU 40/52 ≈ 0.77: found
+        Detection((420, 0, 470, 40), "ball", 0.9),  # IoU 20/70 ≈ 0.29 on the ball: missed
+    ]
+    pred = StackGraph(dets, np.zeros((len(dets), len(dets))))
+    assert object_outcomes(pred, boxes, labels, score_threshold=0.5) == [
+        "found", "low_score", "wrong_class", "found", "missed"]
+    assert object_outcomes(pred, boxes, labels, score_threshold=0.5, loose_iou=0.25)[4] == "loose_box"
+    assert object_outcomes(pred, boxes, labels, score_threshold=0.3)[1] == "found"
+    assert object_outcomes(StackGraph([], np.zeros((0, 0))), boxes[:1], labels[:1]) == ["missed"]
