@@ -184,10 +184,11 @@ class TwinEpisode:
         only the pile area."""
         left = dict.fromkeys(LEFT_PLACES, 0)
         in_pile = {o.body for o in self.pile_objects()}
+        fallen = {o.body for o in self.fallen_off()}
         for o in self.world.objects:
             if self.world.in_tray(o.body):
                 continue
-            if self.world.pose(o.body)[0][2] < -0.05:
+            if o.body in fallen:
                 place = "floor"
             elif pb.getContactPoints(bodyA=self.world.arm, bodyB=o.body, physicsClientId=self.world.client):
                 place = "hand"

@@ -37,14 +37,13 @@ def object_outcomes(
                       np.array([d.box_xyxy for d in dets]).reshape(-1, 4))
     outcomes = []
     for g, label in enumerate(gt_labels):
-        overlapping = [dets[k] for k in np.flatnonzero(ious[g] >= iou_threshold)] if len(dets) else []
+        overlapping = [dets[k] for k in np.flatnonzero(ious[g] >= iou_threshold)]
         same_class = [d for d in overlapping if d.label == label]
-        best = float(ious[g].max()) if len(dets) else 0.0
         if same_class:
             outcome = "found" if max(d.score for d in same_class) >= score_threshold else "low_score"
         elif overlapping:
             outcome = "wrong_class"
         else:
-            outcome = "loose_box" if best >= loose_iou else "missed"
+            outcome = "loose_box" if ious[g].max(initial=0.0) >= loose_iou else "missed"
         outcomes.append(outcome)
     return outcomes

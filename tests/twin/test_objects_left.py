@@ -22,7 +22,7 @@ def test_objects_not_in_the_tray_are_counted_where_they_are():
         _place(w, on_table, np.array([0.5, 0.2, 0.1]))
         _place(w, off_table, np.array([0.0, 1.5, -0.5]))
         # Put the last object where a finger is: its contact with the arm is what "hand" means.
-        finger = pb.getLinkState(w.arm, 7, physicsClientId=w.client)[0]
+        finger = pb.getLinkState(w.arm, episode.backend.gripper.joints[0], physicsClientId=w.client)[0]
         _place(w, on_hand, finger)
         pb.performCollisionDetection(physicsClientId=w.client)
         assert episode.objects_left() == {"pile": 0, "hand": 1, "table": 1, "floor": 1}
