@@ -12,6 +12,11 @@ LEAN_MIN_DEG or more (a book lying across two mugs), pads coming straight down w
 lean as much and squeeze the object out of the hand. The hand then comes down the surface's normal, its
 closing axis raised by the same angle, so the pads meet the faces square; the same floor rule runs in
 that tilted frame.
+
+The hand's body: the palm plate and the wrist above the pads (robot.gripper_geometry) come down with
+them, over a wider footprint. Whatever stands under that footprint higher than where they stop (a tall
+neighbour beside a short target) would be pressed down by the arm's full force; the grasp then goes
+shallower until they clear it, or does not fit.
 """
 
 from __future__ import annotations
@@ -45,6 +50,8 @@ LEAN_LINE_RMS_M = 0.0015  # a half of the profile that a line fits this well is 
 LEAN_FACE_M = 0.005  # in the leaning hand's frame, depth points this close to the top's height are the face
 LEAN_BEND_DEG = 10.0  # two flat halves sloping this differently are a curved surface (a can's: ≈ 20-30°) ...
 LEAN_EDGE_DEG = 45.0  # ... or, this differently, an edge between two faces (a box's: ≈ 90°)
+BODY_CLEARANCE_M = 0.005  # the palm and the wrist stop at least this far above whatever stands under them
+BODY_SIDE_MARGIN_M = 0.005  # their footprint, this much larger all round (the approach line's tolerance)
 
 
 @dataclass(frozen=True)
@@ -209,9 +216,10 @@ def grasp_pose_from_rect(
         )
     else:
         band = _pad_band(rel, cloud[:, 2], axis, gripper)
-        first = _fit(top, axis, opening, *band, gripper, shallow)
+        body = _body_floor_top_down(rel, cloud[:, 2], axis, gripper)
+        first = _fit(top, axis, opening, *band, gripper, shallow, body_floor=body)
         if not first.ok and widen_m > 0:
-            first = _widened(top, axis, opening, band, gripper, shallow, widen_m, first)
+            first = _widened(top, axis, opening, band, gripper, shallow, widen_m, first, body)
     if first.ok or not turns_deg:
         return first
     for turn in turns_deg:
@@ -225,8 +233,9 @@ def grasp_pose_from_rect(
                                turned_deg=float(turn))
             continue
         band = _pad_band(rel, cloud[:, 2], turned, gripper)
+        body = _body_floor_top_down(rel, cloud[:, 2], turned, gripper)
         for o in np.arange(TURN_MIN_OPENING_M, gripper.max_opening_m + 1e-9, WIDEN_STEP_M):
-            fit = _fit(top, turned, float(o), *band, gripper, shallow)
+            fit = _fit(top, turned, float(o), *band, gripper, shallow, body_floor=body)
             if fit.ok:
                 reason = f"closing axis turned by {turn:g}°, opening {o * 1000:.0f} mm ({first.reason})"
                 return replace(fit, reason=reason, turned_deg=float(turn))
@@ -242,12 +251,34 @@ def _pad_band(rel: np.ndarray, z: np.ndarray, axis: np.ndarray, gripper: Gripper
     return rel[band] @ axis[:2], z[band]
 
 
-def _widened(top, axis, opening, band, gripper, shallow, widen_m, first: GraspPose3D) -> GraspPose3D:
+def _body_floor_top_down(rel: np.ndarray, z: np.ndarray, axis: np.ndarray, gripper: GripperGeometry) -> float:
+    """`_body_floor` for a straight-down hand closing along the horizontal `axis`."""
+    side = np.array([-axis[1], axis[0]])
+    return _body_floor(rel @ axis[:2], rel @ side, z, gripper)
+
+
+def _body_floor(along: np.ndarray, across: np.ndarray, height: np.ndarray, gripper: GripperGeometry) -> float:
+    """The lowest the end-effector point may stop so that the palm and the wrist stay BODY_CLEARANCE_M above
+    every point under their footprints: points given by their offsets along and across the closing axis
+    from the grasp centre and their height up the approach. -inf when nothing is under them."""
+    m = BODY_SIDE_MARGIN_M
+    under_palm = (np.abs(along) <= gripper.palm_half_length_m + m) & (np.abs(across) <= gripper.palm_half_width_m + m)
+    under_wrist = along**2 + across**2 <= (gripper.wrist_radius_m + m) ** 2
+    floor = -np.inf
+    for under, above_ee in ((under_palm, gripper.palm_above_ee_m), (under_wrist, gripper.wrist_above_ee_m)):
+        if under.any():
+            z = np.sort(height[under])  # the k-th highest, as under the pads: a few noisy pixels are no obstacle
+            highest = float(z[-min(FLOOR_RANK, len(z))]) - DEPTH_NOISE_ALLOWANCE_M
+            floor = max(floor, highest - above_ee + BODY_CLEARANCE_M)
+    return floor
+
+
+def _widened(top, axis, opening, band, gripper, shallow, widen_m, first: GraspPose3D, body_floor: float) -> GraspPose3D:
     """The rectangle's axis at openings up to widen_m wider (WIDEN_STEP_M steps), or `first` if none fits."""
     widest = min(opening + widen_m, gripper.max_opening_m)
     tries = list(np.arange(opening + WIDEN_STEP_M, widest, WIDEN_STEP_M)) + [widest]
     for wider_opening in (float(o) for o in tries if o > opening):
-        wider = _fit(top, axis, wider_opening, *band, gripper, shallow)
+        wider = _fit(top, axis, wider_opening, *band, gripper, shallow, body_floor=body_floor)
         if wider.ok:
             reason = f"opening widened from {opening * 1000:.0f} to {wider_opening * 1000:.0f} mm"
             return replace(wider, reason=reason, widened=True)
@@ -278,12 +309,13 @@ def _leaning(top, axis, lean, cloud, gripper) -> GraspPose3D:
     shift = _middle_of_run(along[np.abs(height) < LEAN_FACE_M], gripper.max_opening_m / 2)
     top = top + shift * hand[:, 0]
     along = along - shift
+    body = _body_floor(local[:, 0] - shift, local[:, 1], -local[:, 2], gripper)
     last = None
     for o in np.arange(TURN_MIN_OPENING_M, gripper.max_opening_m + 1e-9, WIDEN_STEP_M):
         # The table's height in this frame where it is highest under a finger (the downhill finger's far edge).
         reach = o / 2 + gripper.pad_thickness_m
         table = -(top[2] - reach * abs(np.sin(lean))) / np.cos(lean)
-        last = _fit(np.zeros(3), np.array([1.0, 0.0, 0.0]), float(o), along, height, gripper, True, table)
+        last = _fit(np.zeros(3), np.array([1.0, 0.0, 0.0]), float(o), along, height, gripper, True, table, body)
         if last.ok:
             center = top - last.center[2] * hand[:, 2]
             return GraspPose3D(
@@ -324,10 +356,12 @@ def _fit(
     gripper: GripperGeometry,
     shallow: bool,
     table_z: float = 0.0,
+    body_floor: float = -np.inf,
 ) -> GraspPose3D:
     """The pose for this centre, closing axis and opening, or why the fingers cannot go down there.
     `along`, `band_z`: the pads' band's points, their signed distance along the axis and their height;
-    `table_z`: the table's height, the lowest the floor can be."""
+    `table_z`: the table's height, the lowest the floor can be; `body_floor`: the lowest the end-effector
+    point may stop for the palm and the wrist to clear what stands under them (`_body_floor`)."""
     floor = -np.inf
     # Under each finger, and in the space its pad sweeps while closing onto the object (from the open
     # pad's outer face in to a few mm outside the object's side, which lies `clearance` inside the
@@ -348,13 +382,20 @@ def _fit(
     # differ in the last bit, and refused about one shallow grasp in sixteen).
     highest_z = top[2] + gripper.pad_below_ee_m - gripper.min_pad_overlap_m
     aim_z = highest_z if shallow else top[2] - GRASP_DEPTH_M
-    grasp_z = max(aim_z, floor + gripper.pad_below_ee_m + gripper.min_floor_gap_m)
+    pads_z = floor + gripper.pad_below_ee_m + gripper.min_floor_gap_m
+    grasp_z = max(aim_z, pads_z, body_floor)
     yaw = float(np.arctan2(axis[1], axis[0]))
     center = (float(top[0]), float(top[1]), float(grasp_z))
     if grasp_z > highest_z:
+        if body_floor > pads_z:
+            short = (body_floor - highest_z) * 1000
+            reason = (f"the palm or wrist would hit something under them: they need the hand {short:.0f} mm "
+                      f"higher than the pads can still reach the object from (top {top[2]:.3f} m)")
+        else:
+            reason = f"fingers would land on something {floor:.3f} m high, too close to the top ({top[2]:.3f} m)"
         return GraspPose3D(
             False,
-            f"fingers would land on something {floor:.3f} m high, too close to the top ({top[2]:.3f} m)",
+            reason,
             center=center,
             yaw_rad=yaw,
             opening_m=opening,

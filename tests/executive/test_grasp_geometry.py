@@ -117,3 +117,37 @@ def test_a_rectangle_centred_on_a_leaning_books_upper_edge_leans_with_its_top_fa
     assert g.ok, g.reason
     assert abs(g.lean_deg) == pytest.approx(30.0, abs=4.0)
     assert g.center[0] < -0.01  # moved down the face, off the edge
+
+
+# A 50 mm box, and a neighbour beyond where the pads sweep along the closing axis (base x) but under the
+# palm plate, which reaches 59 mm either way (robot.gripper_geometry).
+_BOX = (0.0, -0.5, 0.02, 0.02, 0.05)
+
+
+def _neighbour(height):
+    return (0.055, -0.5, 0.01, 0.03, height)
+
+
+def test_a_neighbour_under_the_palm_but_clear_of_the_pads_leaves_a_low_one_alone():
+    alone = grasp_pose_from_rect(_rect(_BOX, 0.06), frame_with_boxes([_BOX]))
+    assert alone.ok, alone.reason
+    assert alone.center[2] == pytest.approx(0.05 - 0.02, abs=0.002)  # the usual depth under the top
+    low = grasp_pose_from_rect(_rect(_BOX, 0.06), frame_with_boxes([_BOX, _neighbour(0.06)]))
+    assert low.ok and low.center[2] == pytest.approx(alone.center[2], abs=1e-6)
+
+
+def test_a_tall_neighbour_under_the_palm_raises_the_grasp_until_the_palm_clears_it():
+    g = grasp_pose_from_rect(_rect(_BOX, 0.06), frame_with_boxes([_BOX, _neighbour(0.08)]))
+    assert g.ok, g.reason
+    # the palm's underside (40 mm above the end-effector point) clears the 80 mm neighbour by 5 mm, less
+    # the depth-noise allowance, and the pads still reach 15 mm down the box's side
+    assert g.center[2] + 0.040 == pytest.approx(0.08 + 0.005 - 0.002, abs=0.001)
+    assert g.center[2] - 0.012 <= 0.05 - 0.015 + 1e-6
+
+
+def test_a_neighbour_too_tall_for_the_palm_refuses_the_axis_and_a_turned_one_runs_clear():
+    frame = frame_with_boxes([_BOX, _neighbour(0.10)])
+    g = grasp_pose_from_rect(_rect(_BOX, 0.06), frame)
+    assert not g.ok and "palm" in g.reason, g.reason
+    turned = grasp_pose_from_rect(_rect(_BOX, 0.06), frame, turns_deg=(0.0, 90.0))
+    assert turned.ok and turned.turned_deg == 90.0, turned.reason

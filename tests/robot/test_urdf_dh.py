@@ -146,3 +146,34 @@ def test_fingers_never_touch_the_hand_and_only_pads_touch_each_other(bullet):
             assert all(c[8] > 0.001 for c in near), f"finger touches the hand at travel {finger}"
         gap = p.getClosestPoints(body, body, 0.2, linkIndexA=f1, linkIndexB=f2, physicsClientId=cid)
         assert min(c[8] for c in gap) == pytest.approx(0.085 - 2 * finger, abs=1e-3)
+
+
+def test_the_hand_body_is_where_the_grasp_planner_keeps_it_clear(bullet):
+    """The palm plate and the wrist of robot/gripper_geometry.py are link 6's collision shapes: probes just
+    under the palm's footprint and beside the wrist are clear of it, probes just inside touch it (in the
+    end-effector frame: x the closing axis, y across it, −z up the approach)."""
+    cid, body, joints, links = bullet
+    hand = links["j2n6s200_link_6"]
+    _set(cid, body, joints, np.array([0.0, math.pi, math.pi, 0.0, math.pi, 0.0]), 0.0)
+    ee = _link_pose(cid, body, links["j2n6s200_end_effector"])
+    probe = p.createMultiBody(0, p.createCollisionShape(p.GEOM_SPHERE, radius=1e-4, physicsClientId=cid),
+                              physicsClientId=cid)
+
+    def distance(along, across, up):
+        p.resetBasePositionAndOrientation(probe, (ee @ [along, across, -up, 1.0])[:3], (0, 0, 0, 1),
+                                          physicsClientId=cid)
+        near = p.getClosestPoints(probe, body, 0.05, linkIndexB=hand, physicsClientId=cid)
+        return min(c[8] for c in near) if near else 0.05
+
+    g = KG2
+    length, width, palm, wrist, radius = (g.palm_half_length_m, g.palm_half_width_m, g.palm_above_ee_m,
+                                          g.wrist_above_ee_m, g.wrist_radius_m)
+    for along in np.linspace(-length, length, 7):
+        for across in np.linspace(-width, width, 5):
+            assert distance(along, across, palm - 0.002) > 0.001  # just under the palm: clear
+    for along, across in ((0.0, 0.0), (length - 0.002, width - 0.002), (-length + 0.002, -width + 0.002)):
+        assert distance(along, across, palm + 0.002) < 0.0  # just inside the palm plate
+    assert distance(length + 0.003, 0.0, palm + 0.005) > 0.001  # beyond the palm's ends
+    assert distance(0.0, radius + 0.003, wrist + 0.02) > 0.001  # beside the wrist
+    assert distance(0.0, radius - 0.003, wrist + 0.02) < 0.0  # inside it
+    assert distance(0.0, width + 0.005, wrist - 0.004) > 0.001  # beside the palm, under the wrist: clear
