@@ -206,6 +206,12 @@ def grasp_pose_from_rect(
     axis /= opening
     cloud = points_in_base(frame) if cloud is None else cloud
     rel = cloud[:, :2] - top[:2]  # every point's offset from the centre, for each closing axis tried
+    # The points the hand's body can reach over, whichever way it turns: a few thousand of the cloud's ~77,000.
+    m = BODY_SIDE_MARGIN_M
+    palm_corner = np.hypot(gripper.palm_half_length_m + m, gripper.palm_half_width_m + m)
+    body_reach = max(palm_corner, gripper.wrist_radius_m + m)
+    near = np.einsum("ij,ij->i", rel, rel) <= body_reach**2
+    near_rel, near_z = rel[near], cloud[near, 2]
     patch = lean_patch(frame, rect, depth) if lean_max_deg > 0 else None  # one patch for every axis tried
     lean = surface_lean(patch, top, axis) if patch is not None else None
     if _leans(lean, lean_max_deg):
@@ -216,7 +222,7 @@ def grasp_pose_from_rect(
         )
     else:
         band = _pad_band(rel, cloud[:, 2], axis, gripper)
-        body = _body_floor_top_down(rel, cloud[:, 2], axis, gripper)
+        body = _body_floor_top_down(near_rel, near_z, axis, gripper)
         first = _fit(top, axis, opening, *band, gripper, shallow, body_floor=body)
         if not first.ok and widen_m > 0:
             first = _widened(top, axis, opening, band, gripper, shallow, widen_m, first, body)
@@ -233,7 +239,7 @@ def grasp_pose_from_rect(
                                turned_deg=float(turn))
             continue
         band = _pad_band(rel, cloud[:, 2], turned, gripper)
-        body = _body_floor_top_down(rel, cloud[:, 2], turned, gripper)
+        body = _body_floor_top_down(near_rel, near_z, turned, gripper)
         for o in np.arange(TURN_MIN_OPENING_M, gripper.max_opening_m + 1e-9, WIDEN_STEP_M):
             fit = _fit(top, turned, float(o), *band, gripper, shallow, body_floor=body)
             if fit.ok:

@@ -114,11 +114,12 @@ class ComputeGraspPose(Node):
     ID = "ComputeGraspPose"
     DESCRIPTION = (
         "Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening "
-        "and a depth that keeps the fingers above whatever lies under them (shallow when the graph says the target "
-        "rests on another object); with widen > 0 a rectangle too narrow for the object is widened until the pads "
-        "clear it; with turns, when the rectangle still does not fit, closing axes turned by those angles about its "
-        "centre are searched, each at the narrowest opening the depth image allows; with lean, a surface leaning "
-        "along the closing axis is approached down its normal. FAILURE when no grasp fits."
+        "and a depth that keeps the fingers above whatever lies under them and the palm and wrist above whatever "
+        "stands under the hand (shallow when the graph says the target rests on another object); with widen > 0 a "
+        "rectangle too narrow for the object is widened until the pads clear it; with turns, when the rectangle "
+        "still does not fit, closing axes turned by those angles about its centre are searched, each at the "
+        "narrowest opening the depth image allows; with lean, a surface leaning along the closing axis is approached "
+        "down its normal. FAILURE when no grasp fits."
     )
     PORTS = (
         InputPort("grasp", GraspRect, description="the chosen rectangle"),
