@@ -273,10 +273,15 @@ def _body_floor(along: np.ndarray, across: np.ndarray, height: np.ndarray, gripp
     floor = -np.inf
     for under, above_ee in ((under_palm, gripper.palm_above_ee_m), (under_wrist, gripper.wrist_above_ee_m)):
         if under.any():
-            z = np.sort(height[under])  # the k-th highest, as under the pads: a few noisy pixels are no obstacle
-            highest = float(z[-min(FLOOR_RANK, len(z))]) - DEPTH_NOISE_ALLOWANCE_M
-            floor = max(floor, highest - above_ee + BODY_CLEARANCE_M)
+            floor = max(floor, _obstacle_height(height[under]) - above_ee + BODY_CLEARANCE_M)
     return floor
+
+
+def _obstacle_height(z: np.ndarray) -> float:
+    """The height that the points `z` (not empty) raise an obstacle to: the k-th highest, less the depth
+    noise. A few noisy pixels are no obstacle, but a neighbour's thin rim (a small share of the points)
+    still is."""
+    return float(np.sort(z)[-min(FLOOR_RANK, len(z))]) - DEPTH_NOISE_ALLOWANCE_M
 
 
 def _widened(top, axis, opening, band, gripper, shallow, widen_m, first: GraspPose3D, body_floor: float) -> GraspPose3D:
@@ -378,10 +383,7 @@ def _fit(
         d = sign * along
         under = band_z[(d >= inner) & (d <= outer)]
         if under.size:
-            # The k-th highest point, less the depth noise: a few noisy pixels are no obstacle, but a
-            # neighbour's thin rim (a small share of the region's points) still is.
-            z = np.sort(under)
-            floor = max(floor, float(z[-min(FLOOR_RANK, len(z))]) - DEPTH_NOISE_ALLOWANCE_M)
+            floor = max(floor, _obstacle_height(under))
     floor = max(floor, table_z)
     # The highest the hand may stop with the pads still reaching min_pad_overlap_m down the object's side;
     # a shallow grasp aims exactly there, so both use this one number (two ways of writing the same sum

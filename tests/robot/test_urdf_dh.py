@@ -177,3 +177,4 @@ def test_the_hand_body_is_where_the_grasp_planner_keeps_it_clear(bullet):
     assert distance(0.0, radius + 0.003, wrist + 0.02) > 0.001  # beside the wrist
     assert distance(0.0, radius - 0.003, wrist + 0.02) < 0.0  # inside it
     assert distance(0.0, width + 0.005, wrist - 0.004) > 0.001  # beside the palm, under the wrist: clear
+    p.removeBody(probe, physicsClientId=cid)  # the module's other tests see the arm alone
