@@ -15,6 +15,10 @@ by robot.validation.
   transfer     joint move to the drop (release) pose                          → executive OPENS the gripper
   retreat      straight up by retreat_height
 
+`plan_back_out` is the way out of the pile after a failed pick (the hand stopped at the grasp, or on
+the way down or up): a straight line back along the hand's approach axis, the way it came in, before
+any joint move sweeps it sideways.
+
 Each segment starts exactly where the previous one ends. The executive closes the gripper between
 "approach" and "lift" and opens it between "transfer" and "retreat" (`PlannedSegment.gripper_after`).
 """
@@ -260,6 +264,31 @@ def _line_deviation(kin: Kinematics, positions: np.ndarray, p0: np.ndarray, p1: 
         return float(np.max(np.linalg.norm(pts - p0, axis=1)))
     s = np.clip((pts - p0) @ d / length2, 0.0, 1.0)
     return float(np.max(np.linalg.norm(pts - (p0 + s[:, None] * d), axis=1)))
+
+
+# ---------------------------------------------------------------------------------------------- back out
+# Backing out along the approach axis needs it to point down at least this much (cos of 60° from
+# vertical); a flatter hand backs out straight up instead.
+_BACK_OUT_MIN_DOWN = 0.5
+
+
+def plan_back_out(kin: Kinematics, q_start: np.ndarray, limits: Limits, clear_z: float, max_travel: float = 0.30,
+                  name: str = "back_out") -> tuple[Trajectory, np.ndarray] | None:
+    """A straight end-effector line out of the pile: back along the hand's approach axis (the way it came
+    down) until the end effector is clear_z high in the base frame, at most max_travel. None when it is
+    already that high. A hand pointing less than 60° below the horizontal backs out straight up.
+    Raises PlanError when the line has no IK (see plan_cartesian); not yet validated."""
+    q_start = np.asarray(q_start, dtype=float)
+    here = Pose.from_matrix(kin.fk(q_start))
+    z = float(here.position[2])
+    if z >= clear_z:
+        return None
+    down = -float(here.matrix()[2, 2])  # how much the approach axis points down
+    if down >= _BACK_OUT_MIN_DOWN:
+        goal = offset_along_approach(here, -min((clear_z - z) / down, max_travel))
+    else:
+        goal = offset_vertical(here, min(clear_z - z, max_travel))
+    return plan_cartesian(kin, q_start, goal, limits, name)
 
 
 # ---------------------------------------------------------------------------------------------- pick

@@ -17,7 +17,8 @@
     </Sequence>
   </BehaviorTree>
 
-  <!-- After a failed pick: open the hand and go back to the observe pose, then report the failure. -->
+  <!-- After a failed pick: open the hand, back it out of the pile along its approach (PlanToObserve's
+       clear_height), go back to the observe pose, then report the failure. -->
   <BehaviorTree ID="RecoverToObserve">
     <Sequence>
       <Release name="DropWhateverIsHeld"/>
@@ -97,8 +98,9 @@
       <description>Plan the pick-and-place from the arm's current state: to_pregrasp, approach, lift, transfer to the drop zone, retreat, and back to the observe pose (to_observe); each a validated Ruckig trajectory.</description>
     </Action>
     <Action ID="PlanToObserve">
+      <input_port name="clear_height" type="float" default="0.2">back out of the pile along the approach until the end effector is this high (m, base frame) before the joint move; 0: straight back</input_port>
       <output_port name="plan" type="PickPlan">a plan with the single segment 'to_observe'</output_port>
-      <description>Plan a validated joint move from the current state back to the observe pose (segment 'to_observe').</description>
+      <description>Plan a validated way from the current state back to the observe pose (segment 'to_observe'). A hand lower than clear_height first backs out along its approach axis, the way it came down, to that height; only then does the joint move begin.</description>
     </Action>
     <Action ID="Release">
       <input_port name="opening" type="float" default="0.085">gap between the pads to open to (m); the full 0.085 by default</input_port>

@@ -1,7 +1,9 @@
 """Planning nodes: a whole pick-and-place (PlanPick) or a way back to the observe pose (PlanToObserve).
 
 Every segment is a Ruckig trajectory that robot.validation accepted; a plan that fails gives FAILURE
-with the reason, and nothing moves.
+with the reason, and nothing moves. The way back from a failed pick first backs the hand out of the
+pile along its approach axis: a joint move straight from the grasp pose swings the hand sideways
+through the neighbours (the twelfth session's benchmarks: 13 of 77 insecure picks, in all four trees).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from py_trees.common import Status
 
 from executive.bt import InputPort, Node, OutputPort
 from robot.grasp_pose import top_down_grasp
-from robot.planning import PickPlan, PlanError, PlannedSegment, plan_pick, plan_segment
+from robot.planning import PickPlan, PlanError, PlannedSegment, concatenate, plan_back_out, plan_pick, plan_segment
 from robot.types import Pose
 from robot.validation import validate
 
@@ -25,6 +27,26 @@ def observe_segment(ctx, q_start: np.ndarray, name: str) -> PlannedSegment:
     if not report.ok:
         raise PlanError(f"{name}: {report}", segment=name, reasons=report.reasons)
     return PlannedSegment(name, traj, report)
+
+
+def backed_out_observe_segment(ctx, q_start: np.ndarray, name: str, clear_z: float) -> tuple[PlannedSegment, str]:
+    """Back out along the approach until the hand is clear_z high, then the joint move to the observe
+    pose, as one validated segment, and a note of what was done. When the back-out cannot be planned or
+    validated, the plain joint move (and the note says why); raises PlanError when that is rejected too."""
+    try:
+        back = plan_back_out(ctx.kinematics, q_start, ctx.limits, clear_z)
+        if back is None:
+            return observe_segment(ctx, q_start, name), "the hand is clear of the pile"
+        back_traj, q_out = back
+        rest = observe_segment(ctx, q_out, name)
+        traj = concatenate([back_traj, rest.trajectory], name)
+        report = validate(traj, q_start, ctx.limits, ctx.kinematics)
+        if not report.ok:
+            raise PlanError(f"{name}: {report}", segment=name, reasons=report.reasons)
+        rise = ctx.kinematics.fk(q_out)[2, 3] - ctx.kinematics.fk(np.asarray(q_start, dtype=float))[2, 3]
+        return PlannedSegment(name, traj, report), f"backs out {rise * 100:.0f} cm up along the approach first"
+    except PlanError as e:
+        return observe_segment(ctx, q_start, name), f"could not back out ({e}); straight back"
 
 
 class PlanPick(Node):
@@ -69,18 +91,34 @@ class PlanPick(Node):
 
 class PlanToObserve(Node):
     ID = "PlanToObserve"
-    DESCRIPTION = "Plan a validated joint move from the current state back to the observe pose (segment 'to_observe')."
-    PORTS = (OutputPort("plan", PickPlan, description="a plan with the single segment 'to_observe'"),)
+    DESCRIPTION = (
+        "Plan a validated way from the current state back to the observe pose (segment 'to_observe'). A hand "
+        "lower than clear_height first backs out along its approach axis, the way it came down, to that height; "
+        "only then does the joint move begin."
+    )
+    PORTS = (
+        InputPort("clear_height", float, default=0.20,
+                  description="back out of the pile along the approach until the end effector is this high (m, "
+                              "base frame) before the joint move; 0: straight back"),
+        OutputPort("plan", PickPlan, description="a plan with the single segment 'to_observe'"),
+    )
+
+    @classmethod
+    def check_ports(cls, values: dict, children: int) -> list[str]:
+        clear = values.get("clear_height", 0.20)
+        if isinstance(clear, float) and not 0.0 <= clear <= 0.6:
+            return [f"port 'clear_height': expected metres in [0, 0.6], got {clear}"]
+        return []
 
     def update(self) -> Status:
         ctx = self.context
         q = ctx.backend.arm.joint_state().position
         try:
-            seg = observe_segment(ctx, q, "to_observe")
+            seg, how = backed_out_observe_segment(ctx, q, "to_observe", self.get_input("clear_height"))
         except PlanError as e:
             self.feedback_message = f"plan failed: {e}"
             return Status.FAILURE
         here = Pose(np.zeros(3))
         self.set_output("plan", PickPlan([seg], here, here, q, q))
-        self.feedback_message = f"back to observe in {seg.trajectory.duration:.1f} s"
+        self.feedback_message = f"back to observe in {seg.trajectory.duration:.1f} s: {how}"
         return Status.SUCCESS

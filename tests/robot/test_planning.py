@@ -11,7 +11,15 @@ import pytest
 from robot.grasp_pose import approach_direction, leaning_grasp, tilted_grasp, top_down_grasp
 from robot.kinematics import HOME_Q, OBSERVE_Q, Kinematics
 from robot.limits import load_limits
-from robot.planning import PlanError, calculate_segment, plan_cartesian, plan_pick, plan_segment, sample_segment
+from robot.planning import (
+    PlanError,
+    calculate_segment,
+    plan_back_out,
+    plan_cartesian,
+    plan_pick,
+    plan_segment,
+    sample_segment,
+)
 from robot.validation import validate
 
 DROP = top_down_grasp([0.40, -0.20, 0.15], 0.0)
@@ -138,3 +146,27 @@ def test_grasp_below_the_table_is_rejected_with_reasons(kin, limits):
         plan_pick(kin, OBSERVE_Q, top_down_grasp([0.0, -0.5, 0.01], 0.0), DROP, limits)
     assert err.value.segment == "approach"
     assert any(r.startswith("fingertip_height") for r in err.value.reasons)
+
+
+@pytest.mark.parametrize(
+    "grasp", [top_down_grasp([0.05, -0.52, 0.03], 0.4), leaning_grasp([0.0, -0.48, 0.05], 0.2, 0.6)]
+)
+def test_back_out_retraces_the_approach_up_to_the_clear_height(kin, limits, grasp):
+    q_grasp = kin.ik(grasp.matrix(), OBSERVE_Q).q
+    traj, q_out = plan_back_out(kin, q_grasp, limits, clear_z=0.20)
+    assert validate(traj, q_grasp, limits, kin).ok
+    pts = kin.frames_batch(traj.positions)[:, -1, :3, 3]
+    back = -approach_direction(grasp)  # the way the hand came down, reversed
+    along = (pts - pts[0]) @ back
+    off_line = np.linalg.norm((pts - pts[0]) - along[:, None] * back, axis=1)
+    assert off_line.max() <= limits.max_line_deviation + 1e-6  # no sideways swing through the pile
+    assert np.all(np.diff(along) >= -1e-9) and np.all(np.diff(pts[:, 2]) >= -1e-9)
+    assert kin.fk(q_out)[2, 3] == pytest.approx(0.20, abs=1e-3)
+    np.testing.assert_allclose(kin.fk(q_out)[:3, :3], kin.fk(q_grasp)[:3, :3], atol=1e-3)  # same hand orientation
+
+
+def test_back_out_is_nothing_when_the_hand_is_already_clear(kin, limits):
+    assert kin.fk(np.asarray(OBSERVE_Q))[2, 3] > 0.20
+    assert plan_back_out(kin, OBSERVE_Q, limits, clear_z=0.20) is None
+    q_grasp = kin.ik(top_down_grasp([0.05, -0.52, 0.03], 0.4).matrix(), OBSERVE_Q).q
+    assert plan_back_out(kin, q_grasp, limits, clear_z=0.0) is None

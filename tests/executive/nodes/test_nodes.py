@@ -14,6 +14,7 @@ from executive.nodes import (
     ExecuteTrajectory,
     IsPileCleared,
     PlanPick,
+    PlanToObserve,
     SelectGrasp,
     SelectRandom,
     SelectTarget,
@@ -273,6 +274,46 @@ def test_halting_a_running_execution_stops_the_arm():
     assert _tick(ex) == Status.RUNNING
     ex.stop(Status.INVALID)
     assert ctx.backend.arm.stopped == 1
+
+
+def _hand_path(ctx, plan):
+    return ctx.kinematics.frames_batch(plan["to_observe"].trajectory.positions)[:, -1, :3, 3]
+
+
+def test_plan_to_observe_backs_the_hand_out_of_the_pile_before_swinging_back():
+    from robot.grasp_pose import top_down_grasp
+
+    ctx = context()
+    grasp = top_down_grasp((0.05, -0.5, 0.03), 0.3)
+    ctx.backend.arm.q = ctx.kinematics.ik(grasp.matrix(), ctx.backend.arm.q).q  # a failed grip left it down there
+    node, bb = _node(PlanToObserve, {"plan": "{recovery}"}, ctx)
+    assert _tick(node) == Status.SUCCESS and "backs out" in node.feedback_message
+    plan = bb.root.get("recovery")
+    assert plan.names == ["to_observe"]
+    np.testing.assert_allclose(plan["to_observe"].trajectory.positions[-1], ctx.settings.observe_q, atol=1e-9)
+    pts = _hand_path(ctx, plan)
+    low = pts[:, 2] < 0.20 - 1e-3
+    # Below the clear height the hand only rises, straight above the grasp: nothing sideways in the pile.
+    assert low[0] and not low[-1]
+    last_low = int(np.nonzero(low)[0][-1])
+    assert np.all(low[: last_low + 1])
+    assert np.linalg.norm(pts[: last_low + 1, :2] - grasp.position[:2], axis=1).max() < 0.002
+    # Without the back-out (clear_height 0) the joint move sweeps the hand sideways while it is still low.
+    node, bb = _node(PlanToObserve, {"plan": "{recovery}", "clear_height": "0"}, ctx)
+    assert _tick(node) == Status.SUCCESS and "clear of the pile" in node.feedback_message
+    pts = _hand_path(ctx, bb.root.get("recovery"))
+    low = pts[:, 2] < 0.20
+    assert np.linalg.norm(pts[low, :2] - grasp.position[:2], axis=1).max() > 0.02
+
+
+def test_plan_to_observe_from_the_observe_pose_does_not_back_out():
+    ctx = context()
+    node, bb = _node(PlanToObserve, {"plan": "{recovery}"}, ctx)
+    assert _tick(node) == Status.SUCCESS and "clear of the pile" in node.feedback_message
+    assert PlanToObserve.check_ports({"clear_height": 0.2}, 0) == []
+    assert PlanToObserve.check_ports({"clear_height": -0.1}, 0) == [
+        "port 'clear_height': expected metres in [0, 0.6], got -0.1"
+    ]
 
 
 @pytest.mark.parametrize("width, expected", [(0.04, Status.SUCCESS), (0.0, Status.FAILURE)])
