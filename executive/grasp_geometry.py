@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from executive.top_face import top_face
 from perception.types import GraspRect
 from robot.grasp_pose import leaning_grasp, top_down_grasp
 from robot.gripper_geometry import KG2, GripperGeometry
@@ -179,7 +180,8 @@ def grasp_pose_from_rect(
     WIDEN_STEP_M steps. The first opening whose pads clear everything is the tightest that closes on the
     object along that axis, so the depth image, not the rectangle, gives the width. For the rectangles
     of a detector whose centres are good but whose angles or widths are not (an axis across a
-    neighbour, a width past the hand's).
+    neighbour, a width past the hand's). An axis askew to an elongated top face under the centre is
+    not tried (executive.top_face: the object would turn in the hand and sweep its neighbours).
 
     lean_max_deg: where the surface at the centre is flat and leans along a closing axis (the rectangle's or
     a turned one) by LEAN_MIN_DEG up to this many degrees, that axis gets a leaning grasp instead: the
@@ -228,9 +230,14 @@ def grasp_pose_from_rect(
             first = _widened(top, axis, opening, band, gripper, shallow, widen_m, first, body)
     if first.ok or not turns_deg:
         return first
+    face = top_face(frame, rect.cx, rect.cy)
+    askew: list[str] = []
     for turn in turns_deg:
         c, s = np.cos(np.deg2rad(turn)), np.sin(np.deg2rad(turn))
         turned = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1], 0.0])
+        if face is not None and face.closes_askew(turned):
+            askew.append(f"{turn:g}°")  # the object would turn in the hand (executive.top_face)
+            continue
         lean = surface_lean(patch, top, turned) if patch is not None else None
         if _leans(lean, lean_max_deg):
             fit = _leaning(top, turned, lean, cloud, gripper)
@@ -245,6 +252,9 @@ def grasp_pose_from_rect(
             if fit.ok:
                 reason = f"closing axis turned by {turn:g}°, opening {o * 1000:.0f} mm ({first.reason})"
                 return replace(fit, reason=reason, turned_deg=float(turn))
+    if askew:
+        return replace(first, reason=f"{first.reason}; turns {', '.join(askew)} not tried: askew to the "
+                                     f"{face.aspect:.1f}:1 top face, it would turn in the hand")
     return first
 
 

@@ -23,17 +23,19 @@ def top_down_camera(center_xy=(0.0, -0.5)) -> np.ndarray:
     return t
 
 
-def frame_with_boxes(boxes: list[tuple[float, float, float, float, float]], stamp: float = 1.0) -> RGBDFrame:
-    """Boxes (x, y, half_x, half_y, height) in the base frame on a table at z = 0."""
+def frame_with_boxes(boxes: list[tuple[float, ...]], stamp: float = 1.0) -> RGBDFrame:
+    """Boxes (x, y, half_x, half_y, height[, yaw]) in the base frame on a table at z = 0; half_x lies along
+    the direction yaw (rad, default 0) from the base x axis."""
     t = top_down_camera()
     depth = np.full((K.height, K.width), CAMERA_HEIGHT, dtype=np.float32)
     v, u = np.mgrid[0 : K.height, 0 : K.width]
-    for x, y, hx, hy, h in sorted(boxes, key=lambda b: b[4]):
+    for x, y, hx, hy, h, *rest in sorted(boxes, key=lambda b: b[4]):
         # pixels whose ray meets the box top
         d = CAMERA_HEIGHT - h
-        bx = t[0, 3] + (u - K.cx) / K.fx * d
-        by = t[1, 3] - (v - K.cy) / K.fy * d
-        inside = (np.abs(bx - x) <= hx) & (np.abs(by - y) <= hy)
+        bx = t[0, 3] + (u - K.cx) / K.fx * d - x
+        by = t[1, 3] - (v - K.cy) / K.fy * d - y
+        c, s = np.cos(rest[0] if rest else 0.0), np.sin(rest[0] if rest else 0.0)
+        inside = (np.abs(c * bx + s * by) <= hx) & (np.abs(-s * bx + c * by) <= hy)
         depth[inside] = np.minimum(depth[inside], d)
     color = np.zeros((K.height, K.width, 3), dtype=np.uint8)
     return RGBDFrame(color, depth, K, t, stamp)

@@ -1,0 +1,84 @@
+"""The top face under a pixel, from the depth image: how it is oriented on the table and how elongated it is.
+
+Pads closing across a box (a bar, a book) at an angle to its sides first touch two diagonal corners;
+squeezed, the box turns in the hand until its sides lie flat against the pads, and its ends sweep
+whatever lies beside it. In the twelfth session's benchmarks a closing axis turned off the detector's
+rectangle was insecure on 23 of 68 picks of boxes when it was oblique to them, and on 1 of 59 when it
+was square (0° or 90°). ComputeGraspPose uses this to keep a turned axis square to an elongated face.
+
+The face is the region of the image connected to the pixel whose points stand within FACE_BAND_M of the
+pixel's height (a box's flat top; the crest of a lying can, along its axis). Heights, not depths: seen at
+an angle, a box's side wall joins its top to the table in small depth steps. Its points in the base frame,
+seen from above, give the minimum-area rectangle whose sides are the face's axes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from robot.types import RGBDFrame
+
+FACE_BAND_M = 0.008  # points of the face stand this close to the pixel's height (depth noise ≤ 2 mm a pixel)
+FACE_WINDOW_PX = 130  # the face is looked for this far around the pixel (≈ 14 cm at 0.7 m)
+FACE_MIN_PIXELS = 40  # fewer: too little of it is seen to tell its shape
+ELONGATED_ASPECT = 1.4  # a face whose long side is this much longer than its short side has a direction
+SQUARE_TOLERANCE_DEG = 15.0  # a closing axis this close to one of the face's axes closes square on its sides
+
+
+@dataclass(frozen=True)
+class TopFace:
+    long_axis: np.ndarray  # unit, horizontal (base frame), along the face's long side
+    long_m: float
+    short_m: float
+    pixels: int
+
+    @property
+    def aspect(self) -> float:
+        return self.long_m / max(self.short_m, 1e-6)
+
+    @property
+    def elongated(self) -> bool:
+        return self.aspect >= ELONGATED_ASPECT
+
+    def off_square_deg(self, axis: np.ndarray) -> float:
+        """How far (°, 0 to 45) the horizontal `axis` is from the nearer of the face's two axes."""
+        a = np.degrees(np.arctan2(axis[1], axis[0]) - np.arctan2(self.long_axis[1], self.long_axis[0])) % 90.0
+        return float(min(a, 90.0 - a))
+
+    def closes_askew(self, axis: np.ndarray) -> bool:
+        """Pads closing along `axis` would meet this face's sides at an angle, and turn it in the hand."""
+        return self.elongated and self.off_square_deg(axis) > SQUARE_TOLERANCE_DEG
+
+
+def top_face(frame: RGBDFrame, u: float, v: float) -> TopFace | None:
+    """The face under pixel (u, v), or None where there is no depth or too little of the face is seen."""
+    depth = frame.depth_m
+    h, w = depth.shape
+    ui, vi = int(round(u)), int(round(v))
+    if not (0 <= ui < w and 0 <= vi < h) or depth[vi, ui] <= 0:
+        return None
+    r = FACE_WINDOW_PX
+    x0, y0, x1, y1 = max(0, ui - r), max(0, vi - r), min(w, ui + r + 1), min(h, vi + r + 1)
+    z = depth[y0:y1, x0:x1].astype(float)
+    k = frame.intrinsics
+    xs, ys = np.meshgrid(np.arange(x0, x1, dtype=float), np.arange(y0, y1, dtype=float))
+    cam = np.stack([(xs - k.cx) / k.fx * z, (ys - k.cy) / k.fy * z, z], axis=-1)
+    base = cam @ frame.T_base_camera[:3, :3].T + frame.T_base_camera[:3, 3]
+    height = np.where(z > 0, base[..., 2], -1.0).astype(np.float32)  # no reading: never part of a face
+    mask = np.zeros((height.shape[0] + 2, height.shape[1] + 2), np.uint8)
+    flags = 4 | cv2.FLOODFILL_MASK_ONLY | cv2.FLOODFILL_FIXED_RANGE | (1 << 8)
+    cv2.floodFill(height, mask, (ui - x0, vi - y0), 0, FACE_BAND_M, FACE_BAND_M, flags)
+    face = mask[1:-1, 1:-1] > 0
+    if int(face.sum()) < FACE_MIN_PIXELS:
+        return None
+    xy = base[face][:, :2]
+    (_, _), (side_a, side_b), angle = cv2.minAreaRect(xy.astype(np.float32))
+    t = np.deg2rad(angle)
+    along_a = np.array([np.cos(t), np.sin(t), 0.0])  # OpenCV's angle is that of the side of length side_a
+    pixels = int(face.sum())
+    if side_a >= side_b:
+        return TopFace(along_a, float(side_a), float(side_b), pixels)
+    return TopFace(np.array([-along_a[1], along_a[0], 0.0]), float(side_b), float(side_a), pixels)

@@ -1,0 +1,73 @@
+"""The top face under a pixel: its axes and elongation from the depth image, and which closing axes meet
+its sides askew; ComputeGraspPose's turned axes keep square to an elongated face."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from executive.grasp_geometry import grasp_pose_from_rect
+from executive.top_face import top_face
+from perception.types import GraspRect
+from tests.executive.nodes.fake_world import CAMERA_HEIGHT, K, frame_with_boxes, top_down_camera
+
+
+def _pixel(x: float, y: float, h: float) -> tuple[float, float]:
+    t = top_down_camera()
+    d = CAMERA_HEIGHT - h
+    return (x - t[0, 3]) / d * K.fx + K.cx, -(y - t[1, 3]) / d * K.fy + K.cy
+
+
+def _axis(deg: float) -> np.ndarray:
+    return np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg)), 0.0])
+
+
+@pytest.mark.parametrize("yaw_deg", [0.0, 30.0, -65.0])
+def test_a_bar_s_face_has_its_long_axis_and_length(yaw_deg):
+    frame = frame_with_boxes([(0.02, -0.48, 0.08, 0.015, 0.03, math.radians(yaw_deg))])
+    face = top_face(frame, *_pixel(0.02, -0.48, 0.03))
+    assert face is not None and face.elongated
+    assert face.long_m == pytest.approx(0.16, abs=0.004) and face.short_m == pytest.approx(0.03, abs=0.004)
+    assert face.off_square_deg(_axis(yaw_deg)) < 1.0
+    # Square to its sides (along or across) closes flat on them; 30° or 45° off meets two corners.
+    for turn, askew in ((0.0, False), (90.0, False), (10.0, False), (30.0, True), (45.0, True), (-60.0, True)):
+        assert face.closes_askew(_axis(yaw_deg + turn)) == askew, turn
+
+
+def test_a_square_face_has_no_direction_and_a_neighbour_of_another_height_is_not_part_of_it():
+    frame = frame_with_boxes([(0.0, -0.5, 0.025, 0.025, 0.05), (0.05, -0.5, 0.025, 0.08, 0.03)])
+    face = top_face(frame, *_pixel(0.0, -0.5, 0.05))
+    assert face.long_m == pytest.approx(0.05, abs=0.004) and not face.elongated
+    assert not face.closes_askew(_axis(45.0))
+    assert top_face(frame, *_pixel(0.05, -0.5, 0.03)).long_m == pytest.approx(0.16, abs=0.004)
+
+
+def test_no_face_without_depth_or_outside_the_image():
+    frame = frame_with_boxes([(0.0, -0.5, 0.08, 0.015, 0.03)])
+    frame.depth_m[:] = 0.0
+    assert top_face(frame, 320, 240) is None
+    assert top_face(frame_with_boxes([]), -5, 240) is None
+
+
+def _oblique_rect(x, y, h, axis_deg, opening):
+    """A rectangle whose closing axis is axis_deg from base x (the image's y runs against base y)."""
+    u, v = _pixel(x, y, h)
+    w_px = opening / (CAMERA_HEIGHT - h) * K.fx
+    return GraspRect(u, v, 20.0, w_px, -axis_deg)
+
+
+def test_turned_axes_askew_to_a_bar_are_not_tried_and_square_ones_are():
+    # A bar along base x; the detector's axis 30° off it and too narrow to close around it.
+    frame = frame_with_boxes([(0.0, -0.5, 0.08, 0.015, 0.03)])
+    rect = _oblique_rect(0.0, -0.5, 0.03, 120.0, 0.02)  # 30° off the bar's short axis (90°)
+    square = grasp_pose_from_rect(rect, frame, turns_deg=(0.0, -30.0))
+    assert square.ok and square.turned_deg == -30.0  # 0° is askew and skipped; -30° is square across it
+    assert abs(square.yaw_rad) % math.pi == pytest.approx(math.pi / 2, abs=0.02)
+    refused = grasp_pose_from_rect(rect, frame, turns_deg=(0.0, 30.0))  # 30° and 60° off the bar's axes
+    assert not refused.ok and "turns 0°, 30° not tried: askew to the" in refused.reason
+    # A square box has no direction: the same oblique turn closes on it.
+    cube = frame_with_boxes([(0.0, -0.5, 0.02, 0.02, 0.03)])
+    oblique = grasp_pose_from_rect(rect, cube, turns_deg=(0.0,))
+    assert oblique.ok and oblique.turned_deg == 0.0
