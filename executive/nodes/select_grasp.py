@@ -118,7 +118,8 @@ class ComputeGraspPose(Node):
         "stands under the hand (shallow when the graph says the target rests on another object); with widen > 0 a "
         "rectangle too narrow for the object is widened until the pads clear it; with turns, when the rectangle "
         "still does not fit, closing axes turned by those angles about its centre are searched, each at the "
-        "narrowest opening the depth image allows; with lean, a surface leaning along the closing axis is approached "
+        "narrowest opening the depth image allows, skipping those askew to an elongated top face (the object would "
+        "turn in the hand); with lean, a surface leaning along the closing axis is approached "
         "down its normal. FAILURE when no grasp fits."
     )
     PORTS = (
