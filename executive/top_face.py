@@ -2,9 +2,10 @@
 
 Pads closing across a box (a bar, a book) at an angle to its sides first touch two diagonal corners;
 squeezed, the box turns in the hand until its sides lie flat against the pads, and its ends sweep
-whatever lies beside it. In the twelfth session's benchmarks a closing axis turned off the detector's
-rectangle was insecure on 23 of 68 picks of boxes when it was oblique to them, and on 1 of 59 when it
-was square (0° or 90°). ComputeGraspPose uses this to keep a turned axis square to an elongated face.
+whatever lies beside it. In three benchmark runs of the learned trees (eleventh and twelfth sessions),
+a closing axis turned off CSL-YOLO's rectangle on an object GrRN called a box, a book or a bar was
+insecure on 23 of 68 picks when turned ±30° or ±60°, and on 1 of 51 when turned 0° or 90°.
+ComputeGraspPose uses this to keep a turned axis square to an elongated face.
 
 The face is the region of the image connected to the pixel whose points stand within FACE_BAND_M of the
 pixel's height (a box's flat top; the crest of a lying can, along its axis). Heights, not depths: seen at
