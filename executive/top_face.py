@@ -2,9 +2,10 @@
 
 Pads closing across a box (a bar, a book) at an angle to its sides first touch two diagonal corners;
 squeezed, the box turns in the hand until its sides lie flat against the pads, and its ends sweep
-whatever lies beside it. In three benchmark runs of the learned trees (eleventh and twelfth sessions),
-a closing axis turned off CSL-YOLO's rectangle on an object GrRN called a box, a book or a bar was
-insecure on 23 of 68 picks when turned ±30° or ±60°, and on 1 of 51 when turned 0° or 90°.
+whatever lies beside it. In three benchmark runs of the learned trees (eleventh and twelfth sessions,
+picks repeated between runs counted once), a closing axis turned off CSL-YOLO's rectangle on an object
+GrRN called a box, a book or a bar was insecure on 15 of 41 picks when turned ±30° or ±60°, and on 1 of
+28 when turned 0° or 90°.
 ComputeGraspPose uses this to keep a turned axis square to an elongated face.
 
 The face is the region of the image connected to the pixel whose points stand within FACE_BAND_M of the
