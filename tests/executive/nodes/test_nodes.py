@@ -306,6 +306,23 @@ def test_plan_to_observe_backs_the_hand_out_of_the_pile_before_swinging_back():
     assert np.linalg.norm(pts[low, :2] - grasp.position[:2], axis=1).max() > 0.02
 
 
+def test_plan_to_observe_falls_back_to_the_joint_move_and_says_why_when_the_back_out_has_no_plan(monkeypatch):
+    import executive.nodes.plan as plan_module
+    from robot.grasp_pose import top_down_grasp
+    from robot.planning import PlanError
+
+    def no_line(*args, **kwargs):
+        raise PlanError("back_out: waypoint 1/1 has no IK", segment="back_out")
+
+    monkeypatch.setattr(plan_module, "plan_back_out", no_line)
+    ctx = context()
+    ctx.backend.arm.q = ctx.kinematics.ik(top_down_grasp((0.05, -0.5, 0.03), 0.3).matrix(), ctx.backend.arm.q).q
+    node, bb = _node(PlanToObserve, {"plan": "{recovery}"}, ctx)
+    assert _tick(node) == Status.SUCCESS
+    assert "could not back out (back_out: waypoint 1/1 has no IK); straight back" in node.feedback_message
+    np.testing.assert_allclose(bb.root.get("recovery")["to_observe"].trajectory.positions[-1], ctx.settings.observe_q)
+
+
 def test_plan_to_observe_from_the_observe_pose_does_not_back_out():
     ctx = context()
     node, bb = _node(PlanToObserve, {"plan": "{recovery}"}, ctx)
