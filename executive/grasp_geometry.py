@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from executive.depth_points import points_in_base
 from executive.top_face import top_face
 from perception.types import GraspRect
 from robot.grasp_pose import leaning_grasp, top_down_grasp
@@ -68,24 +69,6 @@ class GraspPose3D:
     widened: bool = False  # it fits only with a wider opening than the rectangle's
     turned_deg: float | None = None  # it fits only with the closing axis turned by this much (see turns_deg)
     lean_deg: float | None = None  # a leaning grasp: the closing axis raised by this much (see lean_max_deg)
-
-
-def points_in_base(frame: RGBDFrame, stride: int = 2, window: tuple[int, int, int, int] | None = None) -> np.ndarray:
-    """Deproject every `stride`-th valid depth pixel (of the window u0, v0, u1, v1 if given) into the
-    base frame: (N, 3)."""
-    k = frame.intrinsics
-    h, w = frame.depth_m.shape
-    u0, v0, u1, v1 = window if window is not None else (0, 0, w, h)
-    u0, v0, u1, v1 = max(0, u0), max(0, v0), min(w, u1), min(h, v1)
-    d = frame.depth_m[v0:v1:stride, u0:u1:stride]
-    v, u = np.mgrid[v0:v1:stride, u0:u1:stride]
-    valid = d > 0
-    z = d[valid]
-    x = (u[valid] - k.cx) / k.fx * z
-    y = (v[valid] - k.cy) / k.fy * z
-    pts = np.stack([x, y, z], axis=1)
-    t = frame.T_base_camera
-    return pts @ t[:3, :3].T + t[:3, 3]
 
 
 def lean_patch(frame: RGBDFrame, rect: GraspRect, depth: float) -> np.ndarray:

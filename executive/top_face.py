@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from executive.depth_points import camera_points_grid, to_base
 from robot.types import RGBDFrame
 
 FACE_BAND_M = 0.008  # points of the face stand this close to the pixel's height (depth noise ≤ 2 mm a pixel)
@@ -35,7 +36,6 @@ class TopFace:
     long_axis: np.ndarray  # unit, horizontal (base frame), along the face's long side
     long_m: float
     short_m: float
-    pixels: int
 
     @property
     def aspect(self) -> float:
@@ -57,30 +57,23 @@ class TopFace:
 
 def top_face(frame: RGBDFrame, u: float, v: float) -> TopFace | None:
     """The face under pixel (u, v), or None where there is no depth or too little of the face is seen."""
-    depth = frame.depth_m
-    h, w = depth.shape
+    h, w = frame.depth_m.shape
     ui, vi = int(round(u)), int(round(v))
-    if not (0 <= ui < w and 0 <= vi < h) or depth[vi, ui] <= 0:
+    if not (0 <= ui < w and 0 <= vi < h) or frame.depth_m[vi, ui] <= 0:
         return None
     r = FACE_WINDOW_PX
-    x0, y0, x1, y1 = max(0, ui - r), max(0, vi - r), min(w, ui + r + 1), min(h, vi + r + 1)
-    z = depth[y0:y1, x0:x1].astype(float)
-    k = frame.intrinsics
-    xs, ys = np.meshgrid(np.arange(x0, x1, dtype=float), np.arange(y0, y1, dtype=float))
-    cam = np.stack([(xs - k.cx) / k.fx * z, (ys - k.cy) / k.fy * z, z], axis=-1)
-    base = cam @ frame.T_base_camera[:3, :3].T + frame.T_base_camera[:3, 3]
-    height = np.where(z > 0, base[..., 2], -1.0).astype(np.float32)  # no reading: never part of a face
+    cam, valid, (x0, y0) = camera_points_grid(frame, window=(ui - r, vi - r, ui + r + 1, vi + r + 1))
+    base = to_base(frame, cam)
+    height = np.where(valid, base[..., 2], -1.0).astype(np.float32)  # no reading: never part of a face
     mask = np.zeros((height.shape[0] + 2, height.shape[1] + 2), np.uint8)
     flags = 4 | cv2.FLOODFILL_MASK_ONLY | cv2.FLOODFILL_FIXED_RANGE | (1 << 8)
     cv2.floodFill(height, mask, (ui - x0, vi - y0), 0, FACE_BAND_M, FACE_BAND_M, flags)
     face = mask[1:-1, 1:-1] > 0
     if int(face.sum()) < FACE_MIN_PIXELS:
         return None
-    xy = base[face][:, :2]
-    (_, _), (side_a, side_b), angle = cv2.minAreaRect(xy.astype(np.float32))
+    (_, _), (side_a, side_b), angle = cv2.minAreaRect(base[face][:, :2].astype(np.float32))
     t = np.deg2rad(angle)
     along_a = np.array([np.cos(t), np.sin(t), 0.0])  # OpenCV's angle is that of the side of length side_a
-    pixels = int(face.sum())
     if side_a >= side_b:
-        return TopFace(along_a, float(side_a), float(side_b), pixels)
-    return TopFace(np.array([-along_a[1], along_a[0], 0.0]), float(side_b), float(side_a), pixels)
+        return TopFace(along_a, float(side_a), float(side_b))
+    return TopFace(np.array([-along_a[1], along_a[0], 0.0]), float(side_b), float(side_a))

@@ -279,11 +279,12 @@ def plan_back_out(kin: Kinematics, q_start: np.ndarray, limits: Limits, clear_z:
     already that high. A hand pointing less than 60° below the horizontal backs out straight up.
     Raises PlanError when the line has no IK (see plan_cartesian); not yet validated."""
     q_start = np.asarray(q_start, dtype=float)
-    here = Pose.from_matrix(kin.fk(q_start))
-    z = float(here.position[2])
+    t = kin.fk(q_start)
+    z = float(t[2, 3])
     if z >= clear_z:
         return None
-    down = -float(here.matrix()[2, 2])  # how much the approach axis points down
+    here = Pose.from_matrix(t)
+    down = -float(t[2, 2])  # how much the approach axis points down
     if down >= _BACK_OUT_MIN_DOWN:
         goal = offset_along_approach(here, -min((clear_z - z) / down, max_travel))
     else:

@@ -18,15 +18,21 @@ from robot.types import Pose
 from robot.validation import validate
 
 
-def observe_segment(ctx, q_start: np.ndarray, name: str) -> PlannedSegment:
-    """A joint move from q_start to the observe pose, validated; raises PlanError when rejected."""
-    q_goal = np.asarray(ctx.settings.observe_q, dtype=float)
-    q_goal = ctx.kinematics.unwrap_near(q_goal, q_start)
-    traj = plan_segment(q_start, q_goal, ctx.limits, name)
+def _validated(ctx, traj, q_start: np.ndarray, name: str) -> PlannedSegment:
     report = validate(traj, q_start, ctx.limits, ctx.kinematics)
     if not report.ok:
         raise PlanError(f"{name}: {report}", segment=name, reasons=report.reasons)
     return PlannedSegment(name, traj, report)
+
+
+def _joint_move_to_observe(ctx, q_start: np.ndarray, name: str):
+    q_goal = ctx.kinematics.unwrap_near(np.asarray(ctx.settings.observe_q, dtype=float), q_start)
+    return plan_segment(q_start, q_goal, ctx.limits, name)
+
+
+def observe_segment(ctx, q_start: np.ndarray, name: str) -> PlannedSegment:
+    """A joint move from q_start to the observe pose, validated; raises PlanError when rejected."""
+    return _validated(ctx, _joint_move_to_observe(ctx, q_start, name), q_start, name)
 
 
 def backed_out_observe_segment(ctx, q_start: np.ndarray, name: str, clear_z: float) -> tuple[PlannedSegment, str]:
@@ -38,13 +44,10 @@ def backed_out_observe_segment(ctx, q_start: np.ndarray, name: str, clear_z: flo
         if back is None:
             return observe_segment(ctx, q_start, name), "the hand is clear of the pile"
         back_traj, q_out = back
-        rest = observe_segment(ctx, q_out, name)
-        traj = concatenate([back_traj, rest.trajectory], name)
-        report = validate(traj, q_start, ctx.limits, ctx.kinematics)
-        if not report.ok:
-            raise PlanError(f"{name}: {report}", segment=name, reasons=report.reasons)
+        traj = concatenate([back_traj, _joint_move_to_observe(ctx, q_out, name)], name)
         rise = ctx.kinematics.fk(q_out)[2, 3] - ctx.kinematics.fk(np.asarray(q_start, dtype=float))[2, 3]
-        return PlannedSegment(name, traj, report), f"backs out {rise * 100:.0f} cm up along the approach first"
+        segment = _validated(ctx, traj, q_start, name)
+        return segment, f"backs out {rise * 100:.0f} cm up along the approach first"
     except PlanError as e:
         return observe_segment(ctx, q_start, name), f"could not back out ({e}); straight back"
 

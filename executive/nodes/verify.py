@@ -125,7 +125,7 @@ class IsPileCleared(Node):
             self.feedback_message = f"{n} objects left"
             return Status.FAILURE
         if self.has_input("frame"):
-            from executive.grasp_geometry import points_in_base
+            from executive.depth_points import points_in_base
 
             pts = points_in_base(self.get_input("frame"))
             lo, hi = self.get_input("region_min"), self.get_input("region_max")

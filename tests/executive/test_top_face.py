@@ -11,13 +11,12 @@ import pytest
 from executive.grasp_geometry import grasp_pose_from_rect
 from executive.top_face import top_face
 from perception.types import GraspRect
-from tests.executive.nodes.fake_world import CAMERA_HEIGHT, K, frame_with_boxes, top_down_camera
+from tests.executive.nodes.fake_world import CAMERA_HEIGHT, K, frame_with_boxes, pixel_box
 
 
 def _pixel(x: float, y: float, h: float) -> tuple[float, float]:
-    t = top_down_camera()
-    d = CAMERA_HEIGHT - h
-    return (x - t[0, 3]) / d * K.fx + K.cx, -(y - t[1, 3]) / d * K.fy + K.cy
+    u, v, _, _ = pixel_box(x, y, 0.0, 0.0, h)  # a box of no size: its corner is the point's pixel
+    return u, v
 
 
 def _axis(deg: float) -> np.ndarray:
