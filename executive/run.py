@@ -75,6 +75,8 @@ class RunRecorder:
     def on_event(self, event: str, data: dict) -> None:
         if event == "perceived":
             self._perceived_this_tick = True
+            if data.get("mid_pick"):
+                return  # the test lift's frames: the pick, and the round's perception, go on
             self._flush_perception()
             self._end_pick()
             self._pending = {"frame": data["frame"], "tick": self.current_tick}

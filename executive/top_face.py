@@ -55,8 +55,9 @@ class TopFace:
         return self.elongated and self.off_square_deg(axis) > SQUARE_TOLERANCE_DEG
 
 
-def top_face(frame: RGBDFrame, u: float, v: float) -> TopFace | None:
-    """The face under pixel (u, v), or None where there is no depth or too little of the face is seen."""
+def _flood_face(frame: RGBDFrame, u: float, v: float) -> tuple[np.ndarray, np.ndarray, int, int] | None:
+    """The face under pixel (u, v) in the window around it: its mask, the window's base-frame points, and
+    the window's top-left pixel; None where there is no depth or too little of the face is seen."""
     h, w = frame.depth_m.shape
     ui, vi = int(round(u)), int(round(v))
     if not (0 <= ui < w and 0 <= vi < h) or frame.depth_m[vi, ui] <= 0:
@@ -71,6 +72,26 @@ def top_face(frame: RGBDFrame, u: float, v: float) -> TopFace | None:
     face = mask[1:-1, 1:-1] > 0
     if int(face.sum()) < FACE_MIN_PIXELS:
         return None
+    return face, base, x0, y0
+
+
+def top_face_mask(frame: RGBDFrame, u: float, v: float) -> np.ndarray | None:
+    """The pixels (a mask the size of the image) of the face under pixel (u, v); None as for top_face."""
+    flooded = _flood_face(frame, u, v)
+    if flooded is None:
+        return None
+    face, _, x0, y0 = flooded
+    full = np.zeros(frame.depth_m.shape, bool)
+    full[y0 : y0 + face.shape[0], x0 : x0 + face.shape[1]] = face
+    return full
+
+
+def top_face(frame: RGBDFrame, u: float, v: float) -> TopFace | None:
+    """The face under pixel (u, v), or None where there is no depth or too little of the face is seen."""
+    flooded = _flood_face(frame, u, v)
+    if flooded is None:
+        return None
+    face, base, _, _ = flooded
     (_, _), (side_a, side_b), angle = cv2.minAreaRect(base[face][:, :2].astype(np.float32))
     t = np.deg2rad(angle)
     along_a = np.array([np.cos(t), np.sin(t), 0.0])  # OpenCV's angle is that of the side of length side_a

@@ -10,10 +10,15 @@ by robot.validation.
 
   to_pregrasp  joint move from the current configuration to the pre-grasp pose (backed off along the approach)
   approach     straight line along the approach down to the grasp pose       → executive CLOSES the gripper
+  test_lift    (only with probe_height > 0) the first probe_height of the lift, so the executive can look
+               whether anything else rose with the object before it commits (executive/lift_check.py)
   lift         back out along the approach by lift_height (straight up for a top-down grasp; a leaning
                grasp draws the object out the way the hand came in, which the arm can also reach)
   transfer     joint move to the drop (release) pose                          → executive OPENS the gripper
   retreat      straight up by retreat_height
+
+With a test lift the plan also holds one branch off the chain, `set_down`: from the end of test_lift
+straight back down to the grasp pose, to put the object back where it was when something rose with it.
 
 `plan_back_out` is the way out of the pile after a failed pick (the hand stopped at the grasp, or on
 the way down or up): a straight line back along the hand's approach axis, the way it came in, before
@@ -26,7 +31,7 @@ Each segment starts exactly where the previous one ends. The executive closes th
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import ruckig
@@ -70,13 +75,15 @@ class PlannedSegment:
 
 @dataclass
 class PickPlan:
-    """The segments of one pick-and-place, in execution order, with the key configurations."""
+    """The segments of one pick-and-place, in execution order, with the key configurations; branches are
+    segments off that chain (set_down), run only instead of the rest of it."""
 
     segments: list[PlannedSegment]
     grasp_pose: Pose
     drop_pose: Pose
     q_grasp: np.ndarray
     q_drop: np.ndarray
+    branches: list[PlannedSegment] = field(default_factory=list)
 
     @property
     def names(self) -> list[str]:
@@ -87,10 +94,10 @@ class PickPlan:
         return float(sum(s.trajectory.duration for s in self.segments))
 
     def __getitem__(self, name: str) -> PlannedSegment:
-        for s in self.segments:
+        for s in self.segments + self.branches:
             if s.name == name:
                 return s
-        raise KeyError(f"no segment {name!r}; the plan has {self.names}")
+        raise KeyError(f"no segment {name!r}; the plan has {self.names + [b.name for b in self.branches]}")
 
 
 # ---------------------------------------------------------------------------------------------- Ruckig
@@ -320,9 +327,12 @@ def plan_pick(
     retreat_height: float = 0.10,
     cartesian_steps: int = 1,
     symmetric: bool = True,
+    probe_height: float = 0.0,
 ) -> PickPlan:
     """Plan to_pregrasp, approach, lift, transfer, retreat (see the module docstring); every segment
-    validated against the end of the one before. With symmetric=True the grasp and the drop pose may
+    validated against the end of the one before. With probe_height > 0 the lift's first probe_height is a
+    segment of its own, test_lift, and the branch set_down leads from its end back to the grasp pose.
+    With symmetric=True the grasp and the drop pose may
     be turned by π about their approach (same parallel-jaw grasp) to spare the wrist a half turn.
     cartesian_steps is the first number of IK points tried on each straight line (see plan_cartesian).
     Raises PlanError naming the segment and waypoint at fault."""
@@ -336,9 +346,21 @@ def plan_pick(
     traj, q_grasp = plan_cartesian(kin, q_pre, grasp_pose, limits, "approach", cartesian_steps)
     segments.append(_checked("approach", traj, q_pre, limits, kin, gripper_after="close"))
 
-    traj, q_lift = plan_cartesian(kin, q_grasp, offset_along_approach(grasp_pose, -lift_height), limits, "lift",
+    branches = []
+    q_lift_start = q_grasp
+    if probe_height > 0:
+        if probe_height >= lift_height:
+            raise PlanError(f"test_lift: probe_height {probe_height} m must be below lift_height {lift_height} m",
+                            segment="test_lift")
+        traj, q_lift_start = plan_cartesian(kin, q_grasp, offset_along_approach(grasp_pose, -probe_height), limits,
+                                            "test_lift", cartesian_steps)
+        segments.append(_checked("test_lift", traj, q_grasp, limits, kin))
+        traj, _ = plan_cartesian(kin, q_lift_start, grasp_pose, limits, "set_down", cartesian_steps)
+        branches.append(_checked("set_down", traj, q_lift_start, limits, kin, gripper_after="open"))
+
+    traj, q_lift = plan_cartesian(kin, q_lift_start, offset_along_approach(grasp_pose, -lift_height), limits, "lift",
                                   cartesian_steps)
-    segments.append(_checked("lift", traj, q_grasp, limits, kin))
+    segments.append(_checked("lift", traj, q_lift_start, limits, kin))
 
     if symmetric:
         drop_pose = prefer_symmetric(drop_pose, q_lift, kin)
@@ -349,4 +371,4 @@ def plan_pick(
     traj, _ = plan_cartesian(kin, q_drop, offset_vertical(drop_pose, retreat_height), limits, "retreat",
                              cartesian_steps)
     segments.append(_checked("retreat", traj, q_drop, limits, kin))
-    return PickPlan(segments, grasp_pose, drop_pose, q_grasp, q_drop)
+    return PickPlan(segments, grasp_pose, drop_pose, q_grasp, q_drop, branches)

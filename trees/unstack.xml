@@ -41,7 +41,7 @@
             <Fallback>
               <Sequence>
                 <SubTree ID="PlanSecurePick" _autoremap="true"/>
-                <SubTree ID="ExecutePick" _autoremap="true"/>
+                <SubTree ID="ExecuteTestedPick" _autoremap="true"/>
                 <Perceive name="PerceiveAfter" frame="{frame_after}"/>
                 <DetectStack name="DetectAfter" source="grrn" score_threshold="0.3" frame="{frame_after}" graph="{graph_after}"/>
                 <VerifyRemoved before="{graph}" target="{target}" after="{graph_after}"/>
@@ -64,7 +64,7 @@
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
             <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" widen="0.025" turns="0;90;30;-30;60;-60" lean="40"/>
-            <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" plan="{plan}"/>
+            <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" plan="{plan}"/>
           </Sequence>
         </RetryUntilSuccessful>
       </Sequence>
@@ -130,6 +130,7 @@
     </Condition>
     <Action ID="Perceive">
       <output_port name="frame" type="RGBDFrame">the new frame</output_port>
+      <input_port name="mid_pick" type="bool" default="false">a frame during a pick (the test lift's): the pick goes on, and the frame is not the round's perception</input_port>
       <description>Capture an RGB-D frame (colour, depth in metres, intrinsics, camera pose in the base frame).</description>
     </Action>
     <Action ID="PlanPick">
@@ -137,8 +138,9 @@
       <input_port name="opening" type="float" default="0.085">finger opening needed (m); informs the log</input_port>
       <input_port name="pregrasp_height" type="float" default="0.1">pre-grasp distance above the grasp (m)</input_port>
       <input_port name="lift_height" type="float" default="0.15">lift after closing (m)</input_port>
+      <input_port name="probe_height" type="float" default="0.0">test lift: the lift's first this-many metres as segment test_lift, with the branch set_down back to the grasp (for VerifyLiftedAlone); 0: none</input_port>
       <output_port name="plan" type="PickPlan">the validated segments</output_port>
-      <description>Plan the pick-and-place from the arm's current state: to_pregrasp, approach, lift, transfer to the drop zone, retreat, and back to the observe pose (to_observe); each a validated Ruckig trajectory.</description>
+      <description>Plan the pick-and-place from the arm's current state: to_pregrasp, approach, lift (test_lift first, and the branch set_down, when probe_height &gt; 0), transfer to the drop zone, retreat, and back to the observe pose (to_observe); each a validated Ruckig trajectory.</description>
     </Action>
     <Action ID="PlanToObserve">
       <input_port name="clear_height" type="float" default="0.2">back out of the pile along the approach until the end effector is this high (m, base frame) before the joint move; 0: straight back</input_port>
@@ -181,7 +183,8 @@
       <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
       <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
       <output_port name="decision" type="any" default="{target_decision}">candidates, scores and reasons</output_port>
-      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Ties among candidates go to the higher detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). With rise &gt; 0 (and prefer=height), an object under a detection that overlaps its box and stands more than rise higher in the depth image counts as covered too. Skips objects tried on this frame.</description>
+      <inout_port name="set_back" type="any" default="{set_back}">boxes of objects set back down after a test lift raised a neighbour; cleared once an object is removed</inout_port>
+      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Ties among candidates go to the higher detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). With rise &gt; 0 (and prefer=height), an object under a detection that overlaps its box and stands more than rise higher in the depth image counts as covered too. Skips objects tried on this frame, and objects set back after a test lift (a detection whose box overlaps a set_back box by IoU &gt; 0.5).</description>
     </Action>
     <Action ID="SelectTopmost">
       <input_port name="graph" type="StackGraph">detections (the adjacency is ignored)</input_port>
@@ -194,12 +197,27 @@
     <Condition ID="VerifyHeld">
       <description>SUCCESS when the fingers stopped short of closed: something is between them.</description>
     </Condition>
+    <Condition ID="VerifyLiftedAlone">
+      <input_port name="before" type="RGBDFrame" default="{frame}">the round's frame (the arm out of view)</input_port>
+      <input_port name="gripped" type="RGBDFrame">the frame after the grip, before the test lift</input_port>
+      <input_port name="lifted" type="RGBDFrame">the frame at the test lift</input_port>
+      <input_port name="graph" type="StackGraph" default="{graph}">the scene the pick was planned on</input_port>
+      <input_port name="target" type="int" default="{target}">the picked object's index in graph</input_port>
+      <input_port name="grasp" type="GraspRect" default="{grasp}">the grasp rectangle picked: its centre finds the target's top face</input_port>
+      <input_port name="min_rise" type="float" default="0.004">a pixel this much higher (m) has risen</input_port>
+      <input_port name="max_rise" type="float" default="0.04">higher than this is the arm in front (m)</input_port>
+      <input_port name="min_pixels" type="int" default="60">a patch of this many risen pixels is something lifted</input_port>
+      <input_port name="margin_px" type="int" default="20">the target's box grown by this many pixels</input_port>
+      <inout_port name="set_back" type="any" default="{set_back}">boxes of objects set back down after a test lift raised a neighbour; cleared once an object is removed</inout_port>
+      <description>The test lift's check (executive/lift_check.py): compare the frame after the grip with the one at the test lift (PlanPick's test_lift) along the same camera rays, leaving out the arm (found against the round's frame), the hand, and the target's box and top face (grown by margin_px). SUCCESS when no patch of min_pixels pixels rose by min_rise to max_rise: nothing rests or leans on the object. Otherwise FAILURE, and the target's box is added to set_back, so that SelectTarget leaves it until something else has been removed. Needs a camera fixed in the base frame; the arm must be at the test lift.</description>
+    </Condition>
     <Condition ID="VerifyRemoved">
       <input_port name="before" type="StackGraph">the scene the pick was planned on</input_port>
       <input_port name="target" type="int">the picked object's index in `before`</input_port>
       <input_port name="after" type="StackGraph">the scene after the pick</input_port>
       <input_port name="iou" type="float" default="0.3">box IoU that counts as the same place (loose: objects the target hid grow)</input_port>
-      <description>Compare the scene before and after the pick: SUCCESS when no detection of the new frame sits where the target was (box IoU ≤ iou) and every other object is still found where it was (IoU &gt; iou).</description>
+      <inout_port name="set_back" type="any" default="{set_back}">boxes of objects set back down after a test lift raised a neighbour; cleared once an object is removed</inout_port>
+      <description>Compare the scene before and after the pick: SUCCESS when no detection of the new frame sits where the target was (box IoU ≤ iou) and every other object is still found where it was (IoU &gt; iou). On SUCCESS set_back is emptied: what a test lift left may be free now.</description>
     </Condition>
   </TreeNodesModel>
 </root>

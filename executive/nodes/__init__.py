@@ -8,7 +8,7 @@ from executive.nodes.perceive import Perceive
 from executive.nodes.plan import PlanPick, PlanToObserve
 from executive.nodes.select_grasp import ComputeGraspPose, SelectGrasp
 from executive.nodes.select_target import SelectRandom, SelectTarget, SelectTopmost
-from executive.nodes.verify import AnyDetected, IsPileCleared, VerifyHeld, VerifyRemoved
+from executive.nodes.verify import AnyDetected, IsPileCleared, VerifyHeld, VerifyLiftedAlone, VerifyRemoved
 
 NODES = [
     Perceive,
@@ -25,6 +25,7 @@ NODES = [
     Grip,
     Release,
     VerifyHeld,
+    VerifyLiftedAlone,
     VerifyRemoved,
     IsPileCleared,
     AnyDetected,

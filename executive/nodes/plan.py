@@ -55,16 +55,27 @@ def backed_out_observe_segment(ctx, q_start: np.ndarray, name: str, clear_z: flo
 class PlanPick(Node):
     ID = "PlanPick"
     DESCRIPTION = (
-        "Plan the pick-and-place from the arm's current state: to_pregrasp, approach, lift, transfer to the drop "
-        "zone, retreat, and back to the observe pose (to_observe); each a validated Ruckig trajectory."
+        "Plan the pick-and-place from the arm's current state: to_pregrasp, approach, lift (test_lift first, and "
+        "the branch set_down, when probe_height > 0), transfer to the drop zone, retreat, and back to the observe "
+        "pose (to_observe); each a validated Ruckig trajectory."
     )
     PORTS = (
         InputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
         InputPort("opening", float, default=0.085, description="finger opening needed (m); informs the log"),
         InputPort("pregrasp_height", float, default=0.10, description="pre-grasp distance above the grasp (m)"),
         InputPort("lift_height", float, default=0.15, description="lift after closing (m)"),
+        InputPort("probe_height", float, default=0.0,
+                  description="test lift: the lift's first this-many metres as segment test_lift, with the branch "
+                              "set_down back to the grasp (for VerifyLiftedAlone); 0: none"),
         OutputPort("plan", PickPlan, description="the validated segments"),
     )
+
+    @classmethod
+    def check_ports(cls, values: dict, children: int) -> list[str]:
+        probe = values.get("probe_height", 0.0)
+        if isinstance(probe, float) and not 0.0 <= probe <= 0.05:
+            return [f"port 'probe_height': expected metres in [0, 0.05], got {probe}"]
+        return []
 
     def update(self) -> Status:
         ctx = self.context
@@ -79,6 +90,7 @@ class PlanPick(Node):
                 ctx.limits,
                 pregrasp_height=self.get_input("pregrasp_height"),
                 lift_height=self.get_input("lift_height"),
+                probe_height=self.get_input("probe_height"),
             )
             last = plan.segments[-1].trajectory.positions[-1]
             plan.segments.append(observe_segment(ctx, last, "to_observe"))

@@ -7,6 +7,7 @@ from py_trees.common import Status
 
 from executive.bt import InoutPort, InputPort, Node, OutputPort
 from executive.nodes.attempts import remember, tried_on
+from executive.nodes.verify import SET_BACK_PORT, box_iou
 from perception.reasoning import select_secure_target
 from perception.types import StackGraph
 from robot.types import RGBDFrame
@@ -50,7 +51,8 @@ class SelectTarget(_SelectBase):
         "object; an object is covered when any P(k→i) > cover_threshold. Ties among candidates go to the higher "
         "detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). "
         "With rise > 0 (and prefer=height), an object under a detection that overlaps its box and stands more "
-        "than rise higher in the depth image counts as covered too. Skips objects tried on this frame."
+        "than rise higher in the depth image counts as covered too. Skips objects tried on this frame, and "
+        "objects set back after a test lift (a detection whose box overlaps a set_back box by IoU > 0.5)."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections and adjacency probabilities"),
@@ -69,6 +71,7 @@ class SelectTarget(_SelectBase):
         ),
         *TARGET_PORTS,
         OutputPort("decision", "any", description="candidates, scores and reasons", default="{target_decision}"),
+        SET_BACK_PORT,
     )
 
     @classmethod
@@ -88,22 +91,34 @@ class SelectTarget(_SelectBase):
 
     def update(self) -> Status:
         graph, frame = self.get_input("graph"), self.get_input("frame")
+        set_back = set_back_detections(graph, self.get_input("set_back") if self.has_input("set_back") else None)
+        tried = self._tried(frame)
         choice = select_secure_target(
             graph.detections,
             graph.adjacency,
             edge_threshold=self.get_input("edge_threshold"),
             cover_threshold=self.get_input("cover_threshold"),
             rule=self.get_input("rule"),
-            exclude=self._tried(frame),
+            exclude=tuple(sorted(set(tried) | set(set_back))),
             heights=object_heights(frame, graph) if self.get_input("prefer") == "height" else None,
             rise_m=self.get_input("rise"),
         )
+        reasons = {str(k): v for k, v in choice.reasons.items()}
+        for i in set_back:
+            if i not in tried:
+                reasons[str(i)] = "set back: a test lift raised what rests on it"
         decision = {
             "candidates": choice.candidates,
             "scores": {str(k): v for k, v in choice.scores.items()},
-            "reasons": {str(k): v for k, v in choice.reasons.items()},
+            "reasons": reasons,
         }
         return self._finish(frame, graph, choice.target, decision)
+
+
+def set_back_detections(graph: StackGraph, set_back, iou: float = 0.5) -> list[int]:
+    """Indices of the detections that overlap a set-back box by more than iou."""
+    boxes = set_back if isinstance(set_back, list) else []
+    return [i for i, d in enumerate(graph.detections) if any(box_iou(d.box_xyxy, b) > iou for b in boxes)]
 
 
 def object_heights(frame: RGBDFrame, graph: StackGraph) -> list[float]:

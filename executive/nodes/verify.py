@@ -1,13 +1,16 @@
-"""Verification: the hand holds something (VerifyHeld), the target left the pile and nothing else moved
-(VerifyRemoved), and no object is left (IsPileCleared)."""
+"""Verification: the hand holds something (VerifyHeld), nothing rose with the object at the test lift
+(VerifyLiftedAlone), the target left the pile and nothing else moved (VerifyRemoved), and no object is
+left (IsPileCleared)."""
 
 from __future__ import annotations
 
 import numpy as np
 from py_trees.common import Status
 
-from executive.bt import InputPort, Node
-from perception.types import StackGraph
+from executive.bt import InoutPort, InputPort, Node
+from executive.lift_check import check_lift
+from executive.top_face import top_face_mask
+from perception.types import GraspRect, StackGraph
 from robot.types import RGBDFrame
 
 
@@ -25,6 +28,82 @@ class VerifyHeld(Node):
         return Status.SUCCESS if held else Status.FAILURE
 
 
+SET_BACK_PORT = InoutPort(
+    "set_back",
+    "any",
+    default="{set_back}",
+    description="boxes of objects set back down after a test lift raised a neighbour; cleared once an object "
+    "is removed",
+)
+
+
+class VerifyLiftedAlone(Node):
+    ID = "VerifyLiftedAlone"
+    KIND = "Condition"
+    DESCRIPTION = (
+        "The test lift's check (executive/lift_check.py): compare the frame after the grip with the one at the "
+        "test lift (PlanPick's test_lift) along the same camera rays, leaving out the arm (found against the "
+        "round's frame), the hand, and the target's box and top face (grown by margin_px). SUCCESS when no patch of "
+        "min_pixels pixels rose by min_rise to max_rise: nothing rests or leans on the object. Otherwise "
+        "FAILURE, and the target's box is added to set_back, so that SelectTarget leaves it until something "
+        "else has been removed. Needs a camera fixed in the base frame; the arm must be at the test lift."
+    )
+    PORTS = (
+        InputPort("before", RGBDFrame, default="{frame}", description="the round's frame (the arm out of view)"),
+        InputPort("gripped", RGBDFrame, description="the frame after the grip, before the test lift"),
+        InputPort("lifted", RGBDFrame, description="the frame at the test lift"),
+        InputPort("graph", StackGraph, default="{graph}", description="the scene the pick was planned on"),
+        InputPort("target", int, default="{target}", description="the picked object's index in graph"),
+        InputPort("grasp", GraspRect, default="{grasp}",
+                  description="the grasp rectangle picked: its centre finds the target's top face"),
+        InputPort("min_rise", float, default=0.004, description="a pixel this much higher (m) has risen"),
+        InputPort("max_rise", float, default=0.04, description="higher than this is the arm in front (m)"),
+        InputPort("min_pixels", int, default=60, description="a patch of this many risen pixels is something lifted"),
+        InputPort("margin_px", int, default=20, description="the target's box grown by this many pixels"),
+        SET_BACK_PORT,
+    )
+
+    @classmethod
+    def check_ports(cls, values: dict, children: int) -> list[str]:
+        lo, hi = values.get("min_rise", 0.004), values.get("max_rise", 0.04)
+        if isinstance(lo, float) and isinstance(hi, float) and not 0.0 < lo < hi:
+            return [f"ports 'min_rise', 'max_rise': expected 0 < min_rise < max_rise (m), got {lo} and {hi}"]
+        return []
+
+    def update(self) -> Status:
+        ctx = self.context
+        graph, target = self.get_input("graph"), self.get_input("target")
+        box = graph.detections[target].box_xyxy
+        T_ee = ctx.kinematics.fk(ctx.backend.arm.joint_state().position)
+        before, grasp = self.get_input("before"), self.get_input("grasp")
+        try:
+            result = check_lift(
+                before, self.get_input("gripped"), self.get_input("lifted"), T_ee, box,
+                target_face=top_face_mask(before, grasp.cx, grasp.cy), min_rise=self.get_input("min_rise"),
+                max_rise=self.get_input("max_rise"), margin_px=self.get_input("margin_px"),
+            )
+        except ValueError as e:
+            self.feedback_message = f"cannot check the test lift: {e}"
+            ctx.events.emit("verify", check="lifted_alone", ok=False, reason=str(e))
+            return Status.FAILURE
+        ok = not result.raised(self.get_input("min_pixels"))
+        if ok:
+            self.feedback_message = f"nothing rose with it (largest risen patch {result.patch_pixels} px)"
+        else:
+            set_back = self.get_input("set_back") if self.has_input("set_back") else None
+            boxes = list(set_back) if isinstance(set_back, list) else []
+            self.set_output("set_back", boxes + [tuple(float(c) for c in box)])
+            self.feedback_message = (
+                f"{result.patch_pixels} px around {result.patch_center_uv} rose up to {result.patch_rise_m * 1000:.0f} "
+                f"mm with target {target} ({graph.detections[target].label}): something rests on it; set it back"
+            )
+        ctx.events.emit(
+            "verify", check="lifted_alone", ok=ok, patch_pixels=result.patch_pixels,
+            patch_center_uv=result.patch_center_uv, patch_rise_m=result.patch_rise_m,
+        )
+        return Status.SUCCESS if ok else Status.FAILURE
+
+
 def box_iou(a: tuple, b: tuple) -> float:
     ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
     iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
@@ -38,7 +117,8 @@ class VerifyRemoved(Node):
     KIND = "Condition"
     DESCRIPTION = (
         "Compare the scene before and after the pick: SUCCESS when no detection of the new frame sits where the "
-        "target was (box IoU ≤ iou) and every other object is still found where it was (IoU > iou)."
+        "target was (box IoU ≤ iou) and every other object is still found where it was (IoU > iou). On SUCCESS "
+        "set_back is emptied: what a test lift left may be free now."
     )
     PORTS = (
         InputPort("before", StackGraph, description="the scene the pick was planned on"),
@@ -50,6 +130,7 @@ class VerifyRemoved(Node):
             default=0.3,
             description="box IoU that counts as the same place (loose: objects the target hid grow)",
         ),
+        SET_BACK_PORT,
     )
 
     def update(self) -> Status:
@@ -64,6 +145,8 @@ class VerifyRemoved(Node):
             else ("target still there" if target_still_there else "") + (f" objects {moved} moved" if moved else "")
         )
         self.context.events.emit("verify", check="removed", ok=ok, target_still_there=target_still_there, moved=moved)
+        if ok and self.has_input("set_back") and self.get_input("set_back"):
+            self.set_output("set_back", [])  # the pile changed: what was set back may be free now
         return Status.SUCCESS if ok else Status.FAILURE
 
 

@@ -1,0 +1,129 @@
+"""Did anything rise with the object? The test-lift check, from two depth frames of the fixed camera.
+
+GrRN misses some relations: in the thirteenth session's learned benchmark 11 of the 19 insecure picks
+were of objects something rested on. Lifting such an object carries or tips what rests on it. So the
+hand first lifts the gripped object a little (PlanPick's test_lift) and the camera looks again: a
+neighbour that rests or leans on it has risen with it. Three frames of the fixed camera, compared
+point by point along the same camera rays, in the base frame:
+
+- `before`, the round's frame (the arm out of view), tells where the arm is in the other two: a pixel
+  more than max_rise higher there than in `before` shows the arm in front of the pile, and is left out;
+- pixels on the hand are left out too: those whose point at the test lift lies inside a box around the
+  fingers, the palm and the wrist (the hand's pose from forward kinematics), reaching down past the
+  fingertips by the test lift's height;
+- pixels of the target are left out: its detection box and its top face (flood-filled in `before` from
+  the grasp's centre: a detection box may cover only part of a long object), grown by a margin for the
+  few pixels it moves up the image as it rises and for its sides;
+- `gripped` (after the grip, before the test lift) against `lifted` (at the test lift): whatever else
+  rose by min_rise … max_rise between them rose with the object. Comparing with `gripped` rather than
+  `before` leaves out what the approach and the grip moved: that happened already, lifting did not do it;
+- the largest 4-connected patch of such pixels decides: min_pixels or more means something rose.
+
+All frames must come from the same camera pose: a camera that moved between them would make the whole
+pile seem to move.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from executive.depth_points import camera_points_grid, to_base
+from robot.gripper_geometry import KG2, GripperGeometry
+from robot.types import RGBDFrame
+
+# How far around the hand points count as the hand (m): the hand's links are not boxes, and a depth
+# pixel at the hand's silhouette may land a little off it.
+HAND_MARGIN_M = 0.015
+# Below the fingertips the box reaches this much further: at the `gripped` frame the hand stood a test
+# lift (≤ 20 mm) lower than at the pose the box is placed at.
+HAND_BELOW_TIPS_M = 0.02
+# The hand box reaches this far up the approach axis from the end-effector point: the wrist and the
+# first part of the forearm (the rest of the arm is far above the pile, beyond max_rise).
+HAND_REACH_UP_M = 0.30
+
+
+@dataclass(frozen=True)
+class LiftCheck:
+    """What the two frames show: the largest patch of pixels outside the hand and the target that rose by
+    min_rise … max_rise, its size, centre (u, v) and highest rise (m); and the pixels compared."""
+
+    patch_pixels: int
+    patch_center_uv: tuple[int, int] | None
+    patch_rise_m: float
+    compared_pixels: int
+
+    def raised(self, min_pixels: int) -> bool:
+        return self.patch_pixels >= min_pixels
+
+
+def hand_mask(points_base: np.ndarray, T_base_ee: np.ndarray, geometry: GripperGeometry = KG2) -> np.ndarray:
+    """Points (…, 3) that lie on (or within HAND_MARGIN_M of) the hand: a box in the end-effector frame
+    (+z approach, +x closing axis) around the open fingers, the palm and the wrist."""
+    local = (points_base - T_base_ee[:3, 3]) @ T_base_ee[:3, :3]
+    half_x = max(geometry.palm_half_length_m, geometry.max_opening_m / 2 + geometry.pad_thickness_m) + HAND_MARGIN_M
+    half_y = max(geometry.palm_half_width_m, geometry.wrist_radius_m, geometry.pad_width_m / 2) + HAND_MARGIN_M
+    z_lo, z_hi = -HAND_REACH_UP_M, geometry.pad_below_ee_m + HAND_MARGIN_M + HAND_BELOW_TIPS_M
+    return (np.abs(local[..., 0]) <= half_x) & (np.abs(local[..., 1]) <= half_y) & (local[..., 2] >= z_lo) & (
+        local[..., 2] <= z_hi
+    )
+
+
+def check_lift(
+    before: RGBDFrame,
+    gripped: RGBDFrame,
+    lifted: RGBDFrame,
+    T_base_ee: np.ndarray,
+    target_box: tuple[float, float, float, float],
+    target_face: np.ndarray | None = None,
+    region_min: tuple[float, float] = (-0.3, -0.8),
+    region_max: tuple[float, float] = (0.3, -0.2),
+    min_rise: float = 0.004,
+    max_rise: float = 0.04,
+    margin_px: int = 20,
+) -> LiftCheck:
+    """Compare the frames after the grip and at the test lift (see the module docstring). T_base_ee is the
+    hand's pose at the test lift, target_box the target's detection box (x1, y1, x2, y2, pixels) in
+    `before`, target_face (optional) a mask of its top face's pixels there. Raises ValueError when the
+    frames do not come from the same camera pose and image size."""
+    for name, frame in (("gripped", gripped), ("lifted", lifted)):
+        if frame.depth_m.shape != before.depth_m.shape:
+            raise ValueError(f"test-lift frames differ in size: before {before.depth_m.shape}, {name} "
+                             f"{frame.depth_m.shape}")
+        moved = np.abs(np.asarray(before.T_base_camera) - np.asarray(frame.T_base_camera)).max()
+        if moved > 1e-3:
+            raise ValueError(f"the camera moved between the frames (before and {name} differ by {moved:.4f}): the "
+                             "test-lift check needs a camera fixed in the base frame")
+    (cam0, valid0, _), (cam1, valid1, _), (cam2, valid2, _) = (
+        camera_points_grid(f) for f in (before, gripped, lifted)
+    )
+    p0, p1, p2 = to_base(before, cam0), to_base(gripped, cam1), to_base(lifted, cam2)
+    compared = valid0 & valid1 & valid2
+    compared &= (p0[..., 0] >= region_min[0]) & (p0[..., 0] <= region_max[0])
+    compared &= (p0[..., 1] >= region_min[1]) & (p0[..., 1] <= region_max[1])
+    compared &= (p1[..., 2] - p0[..., 2] <= max_rise) & (p2[..., 2] - p0[..., 2] <= max_rise)  # the arm in front
+    compared &= ~hand_mask(p2, T_base_ee)
+    h, w = compared.shape
+    x1, y1, x2, y2 = target_box
+    u0, v0 = max(0, int(np.floor(x1)) - margin_px), max(0, int(np.floor(y1)) - margin_px)
+    u1, v1 = min(w, int(np.ceil(x2)) + margin_px + 1), min(h, int(np.ceil(y2)) + margin_px + 1)
+    compared[v0:v1, u0:u1] = False
+    if target_face is not None and target_face.any():
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * margin_px + 1, 2 * margin_px + 1))
+        compared &= ~cv2.dilate(target_face.astype(np.uint8), kernel).astype(bool)
+
+    rise = p2[..., 2] - p1[..., 2]
+    rose = compared & (rise >= min_rise) & (rise <= max_rise)
+    count, labels, stats, centroids = cv2.connectedComponentsWithStats(rose.astype(np.uint8), connectivity=4)
+    if count <= 1:
+        return LiftCheck(0, None, 0.0, int(compared.sum()))
+    biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    cu, cv = centroids[biggest]
+    return LiftCheck(
+        patch_pixels=int(stats[biggest, cv2.CC_STAT_AREA]),
+        patch_center_uv=(int(round(cu)), int(round(cv))),
+        patch_rise_m=float(rise[labels == biggest].max()),
+        compared_pixels=int(compared.sum()),
+    )
