@@ -121,6 +121,8 @@ class RunRecorder:
                     [self.ctx.kinematics.fk(q)[:3, 3] for q in traj.positions[:: max(1, len(traj.positions) // 60)]]
                 )
                 self.logger.trajectory(self.now_ns(), pts)
+        elif event == "verify" and data.get("check") == "lifted_alone":
+            self._pick["set_back"] = not data.get("ok")  # the test lift put the object back down
         elif event == "verify" and data.get("check") == "held":
             # The pick's record says whether its grasp held, so failed grasps can be told apart by kind.
             self._pick["held"] = bool(data.get("ok"))

@@ -13,7 +13,10 @@
      fingers would close on the neighbour. Where the depth image shows the top surface leaning 20-40°
      along the closing axis, the hand comes down its normal, the pads square to the leaning faces
      (lean="40"; straight-down pads on such faces squeeze the object out). When nothing scores 0.3 but the depth image
-     shows something in the pile region, GrRN looks again down to 0.1. Recoveries:
+     shows something in the pile region, GrRN looks again down to 0.1. Every pick starts with a test lift
+     (ExecuteTestedPick, probe_height="0.012"): the camera looks after the grip and again 12 mm up; an
+     object that lifted anything else with it is set back down and left until another object has gone
+     (GrRN misses relations: lifting is the last chance to notice one). Recoveries:
      another grasp, then another uncovered object; a failed verification re-perceives; at most 24 rounds,
      then FAILURE. Needs the shipped weights. -->
 <root BTCPP_format="4" main_tree_to_execute="Unstack">

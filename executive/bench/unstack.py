@@ -89,9 +89,24 @@ def aggregate(records: list[dict]) -> dict:
         "insecure_by_grasp": insecure_by_grasp([p for r in records for p in r.get("pick_records", [])]),
         "insecure_by_target": insecure_by_target([p for r in records for p in r.get("pick_records", [])]),
         "failed_by_grasp": failed_by_grasp([p for r in records for p in r.get("pick_records", [])]),
+        "set_back": set_back([p for r in records for p in r.get("pick_records", [])]),
         "objects_left": objects_left(records),
         # the tree saw the pile area empty, yet an object is not in the tray (on the hand, dropped on the way)
         "piles_done_not_cleared": sum(r["status"] == "SUCCESS" and not r["cleared"] for r in records),
+    }
+
+
+def set_back(picks: list[dict]) -> dict[str, int]:
+    """The test lift's verdicts: picks that lifted a little and looked (tested), those it set back down,
+    how many of those were of an object something rested on (ground truth: covered), and how many set-backs
+    still disturbed a neighbour beyond the insecure thresholds (insecure)."""
+    tested = [p for p in picks if "set_back" in p]
+    back = [p for p in tested if p["set_back"]]
+    return {
+        "tested": len(tested),
+        "set_back": len(back),
+        "covered": sum(bool(p.get("resting_on_picked")) for p in back),
+        "insecure": sum(bool(p["insecure"]) for p in back),
     }
 
 

@@ -53,7 +53,27 @@ def markdown_table(result: dict) -> str:
         "lost its support):",
     )
     rows += _left_table(result)
+    rows += _set_back_table(result)
     return "\n".join(rows) + "\n"
+
+
+def _set_back_table(result: dict) -> list[str]:
+    """The test lifts of the trees that make them (bench.unstack.set_back); nothing when no tree does."""
+    trees = {t: a["set_back"] for t, a in result["trees"].items() if a.get("set_back", {}).get("tested")}
+    if not trees:
+        return []
+    rows = [
+        "",
+        "Test lifts (the hand lifted the gripped object 12 mm and looked; set back: something rose with it, so it "
+        "was put back down; covered: of those, ground truth had something resting on it; insecure: a set-back "
+        "pick that still disturbed a neighbour):",
+        "",
+        "| tree | tested | set back | covered | insecure |",
+        "|---|---|---|---|---|",
+    ]
+    for tree, c in trees.items():
+        rows.append(f"| `{Path(tree).name}` | {c['tested']} | {c['set_back']} | {c['covered']} | {c['insecure']} |")
+    return rows
 
 
 def _left_table(result: dict) -> list[str]:

@@ -170,3 +170,29 @@ def test_objects_left_and_piles_done_not_cleared_add_up_over_episodes():
     assert a["objects_left"] == {"pile": 1, "hand": 1, "table": 1, "floor": 0}
     assert a["piles_done_not_cleared"] == 1
     assert "| `unstack.xml` | 1 | 1 | 1 | 0 | 1 |" in markdown_table({"trees": {"trees/unstack.xml": a}})
+
+
+def test_test_lifts_are_counted_with_what_they_set_back():
+    from executive.bench.unstack import set_back
+    from executive.bench.unstack_report import markdown_table
+
+    picks = [
+        {"insecure": False, "resting_on_picked": []},  # a tree without test lifts
+        {"insecure": False, "resting_on_picked": [], "set_back": False},
+        {"insecure": False, "resting_on_picked": [3], "set_back": True},  # caught a covered pick
+        {"insecure": True, "resting_on_picked": [], "set_back": True},  # set back, but something fell anyway
+    ]
+    counts = set_back(picks)
+    assert counts == {"tested": 3, "set_back": 2, "covered": 1, "insecure": 1}
+    table = markdown_table({"trees": {"trees/unstack.xml": _aggregate_with(counts)}})
+    assert "| `unstack.xml` | 3 | 2 | 1 | 1 |" in table
+    assert "Test lifts" not in markdown_table({"trees": {"trees/unstack.xml": _aggregate_with(set_back(picks[:1]))}})
+
+
+def _aggregate_with(set_back_counts: dict) -> dict:
+    from executive.bench.unstack import aggregate
+
+    record = {"cleared": True, "removed": 1, "objects": 1, "insecure_picks": 0, "failed_grasps": 0, "wall_s": 1.0,
+              "sim_s": 1.0, "picks": 1, "retries": 0, "ticks": 5, "status": "SUCCESS", "secure_order_exists": True,
+              "pick_records": []}
+    return {**aggregate([record]), "set_back": set_back_counts}

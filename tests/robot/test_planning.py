@@ -110,6 +110,36 @@ def test_pick_plan_segments_are_ordered_continuous_and_valid(kin, limits):
         np.testing.assert_allclose(kin.fk(plan.q_drop)[:3, 3], DROP.position, atol=1e-3)
 
 
+def test_a_test_lift_splits_the_lift_and_the_set_down_leads_back_to_the_grasp(kin, limits):
+    rng = np.random.default_rng(7)
+    for i in range(3):
+        grasp = _pile_grasp(i, rng)
+        plain = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits)
+        plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, probe_height=0.012)
+        assert plan.names == ["to_pregrasp", "approach", "test_lift", "lift", "transfer", "retreat"]
+        assert [b.name for b in plan.branches] == ["set_down"] and not plain.branches
+        q_before = OBSERVE_Q
+        for seg in plan.segments:  # still one chain, each segment valid from where the last one ends
+            np.testing.assert_allclose(seg.trajectory.positions[0], q_before, atol=1e-12)
+            assert validate(seg.trajectory, q_before, limits, kin).ok
+            q_before = seg.trajectory.positions[-1]
+        up = approach_direction(plan.grasp_pose)
+        probe_end = plan["test_lift"].trajectory.positions[-1]
+        np.testing.assert_allclose(kin.fk(probe_end)[:3, 3], plan.grasp_pose.position - 0.012 * up, atol=1e-3)
+        # The lift still ends 15 cm back along the approach; set_down starts at the test lift's end and ends
+        # at the grasp pose, valid from there.
+        np.testing.assert_allclose(kin.fk(plan["lift"].trajectory.positions[-1])[:3, 3],
+                                   plan.grasp_pose.position - 0.15 * up, atol=1e-3)
+        down = plan["set_down"].trajectory
+        np.testing.assert_allclose(down.positions[0], probe_end, atol=1e-12)
+        assert validate(down, probe_end, limits, kin).ok
+        np.testing.assert_allclose(kin.fk(down.positions[-1])[:3, 3], plan.grasp_pose.position, atol=1e-3)
+    with pytest.raises(PlanError, match="probe_height"):
+        plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, lift_height=0.01, probe_height=0.012)
+    with pytest.raises(KeyError, match="set_down"):
+        plain["set_down"]
+
+
 def test_approach_and_lift_follow_straight_lines(kin, limits):
     grasp = top_down_grasp([0.08, -0.55, 0.04], math.radians(35))
     plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits)

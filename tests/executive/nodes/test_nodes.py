@@ -20,6 +20,7 @@ from executive.nodes import (
     SelectTarget,
     SelectTopmost,
     VerifyHeld,
+    VerifyLiftedAlone,
     VerifyRemoved,
 )
 from executive.nodes.verify import box_iou
@@ -357,6 +358,55 @@ def test_verify_removed_and_pile_cleared():
     assert _tick(empty) == Status.SUCCESS
     full, _ = _node(IsPileCleared, {"graph": "{g}"}, ctx, g=before)
     assert _tick(full) == Status.FAILURE
+
+
+LIFTED_ATTRS = {"before": "{b}", "gripped": "{g}", "lifted": "{l}", "graph": "{graph}", "target": "{t}",
+                "grasp": "{grasp}"}
+
+
+def _lift_frames(neighbour_rises: bool):
+    """The round's frame, the one after the grip and the one at a 12 mm test lift of BOXES[2]; BOXES[0]
+    (with BOXES[1] on it) rises too when neighbour_rises."""
+    lower, upper, target = BOXES
+    up = [(*b[:4], b[4] + 0.012) for b in BOXES]
+    lifted = [up[0], up[1], up[2]] if neighbour_rises else [lower, upper, up[2]]
+    return frame_with_boxes(BOXES), frame_with_boxes(BOXES, stamp=2.0), frame_with_boxes(lifted, stamp=3.0)
+
+
+def test_verify_lifted_alone_sets_the_target_back_when_a_neighbour_rose_with_it():
+    ctx = context()
+    graph = _graph(np.zeros((3, 3)))
+    x1, y1, x2, y2 = graph.detections[2].box_xyxy
+    grasp = GraspRect((x1 + x2) / 2, (y1 + y2) / 2, 20, 40, 0.0)
+    before, gripped, lifted = _lift_frames(neighbour_rises=False)
+    alone, bb = _node(VerifyLiftedAlone, LIFTED_ATTRS, ctx, b=before, g=gripped, l=lifted, graph=graph, t=2,
+                      grasp=grasp)
+    assert _tick(alone) == Status.SUCCESS and "nothing rose" in alone.feedback_message
+    assert not bb.root.contains("set_back")
+    before, gripped, lifted = _lift_frames(neighbour_rises=True)
+    carried, bb = _node(VerifyLiftedAlone, LIFTED_ATTRS, ctx, b=before, g=gripped, l=lifted, graph=graph, t=2,
+                        grasp=grasp)
+    assert _tick(carried) == Status.FAILURE and "set it back" in carried.feedback_message
+    assert bb.root.get("set_back") == [tuple(graph.detections[2].box_xyxy)]
+
+    # SelectTarget leaves the set-back object, with the reason, until VerifyRemoved sees a pick succeed.
+    decisions = []
+    ctx.events.subscribe(lambda e, d: decisions.append(d) if e == "decision" else None)
+    select = instantiate_node(SelectTarget, {"graph": "{graph}", "frame": "{b}", "target": "{target}",
+                                             "rule": "uncovered"}, context=ctx, clock=ctx.backend.clock, blackboard=bb)
+    assert _tick(select) == Status.SUCCESS and bb.root.get("target") == 0
+    assert decisions[-1]["reasons"]["2"].startswith("set back")
+    gone = StackGraph(graph.detections[1:], np.zeros((2, 2)))
+    removed = instantiate_node(VerifyRemoved, {"before": "{graph}", "target": "0", "after": "{gone}"}, context=ctx,
+                               clock=ctx.backend.clock, blackboard=bb)
+    bb.root.set("gone", gone)
+    assert _tick(removed) == Status.SUCCESS and bb.root.get("set_back") == []
+
+
+def test_verify_lifted_alone_checks_its_rise_ports():
+    problems = VerifyLiftedAlone.check_ports({"min_rise": 0.05, "max_rise": 0.04}, 0)
+    assert problems and "min_rise" in problems[0]
+    assert VerifyLiftedAlone.check_ports({}, 0) == []
 
 
 def test_any_detected_needs_min_objects_detections():

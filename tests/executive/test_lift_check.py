@@ -1,0 +1,109 @@
+"""The test lift's check: what rose between the frame after the grip and the frame at the test lift,
+leaving out the target, the hand, and the arm in front of the pile."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from executive.lift_check import check_lift
+from executive.top_face import top_face_mask
+from robot.grasp_pose import top_down_grasp
+from tests.executive.nodes.fake_world import frame_with_boxes, pixel_box
+
+LIFT = 0.012
+TARGET = (0.0, -0.50, 0.03, 0.03, 0.05)  # x, y, half x, half y, height (m)
+NEIGHBOUR = (0.10, -0.50, 0.04, 0.02, 0.03)
+# The hand at the test lift: top-down over the target, the fingertips 12 mm below its top, raised by LIFT.
+HAND = top_down_grasp((0.0, -0.50, 0.05 - 0.012 + LIFT), 0.0).matrix()
+# The open fingers beside the target (along the closing axis x), as boxes of the height their tops reach.
+FINGERS = [(-0.045, -0.50, 0.006, 0.01, 0.09), (0.045, -0.50, 0.006, 0.01, 0.09)]
+
+
+def _raised(target, *extra):
+    return (*target[:4], target[4] + LIFT, *extra)
+
+
+def _check(before, gripped, lifted, hand=HAND, target_box=None, face=None):
+    box = target_box if target_box is not None else pixel_box(*TARGET)
+    return check_lift(before, gripped, lifted, hand, box, target_face=face)
+
+
+def test_nothing_rises_when_only_the_target_and_the_hand_go_up():
+    before = frame_with_boxes([TARGET, NEIGHBOUR])
+    gripped = frame_with_boxes([TARGET, NEIGHBOUR, *FINGERS])
+    lifted = frame_with_boxes([_raised(TARGET), NEIGHBOUR, *[_raised(f) for f in FINGERS]])
+    result = _check(before, gripped, lifted)
+    assert not result.raised(60) and result.patch_pixels == 0
+    assert result.compared_pixels > 100_000
+
+
+def test_a_neighbour_lifted_with_the_target_is_found_where_it_is():
+    before = frame_with_boxes([TARGET, NEIGHBOUR])
+    gripped = frame_with_boxes([TARGET, NEIGHBOUR, *FINGERS])
+    lifted = frame_with_boxes([_raised(TARGET), _raised(NEIGHBOUR), *[_raised(f) for f in FINGERS]])
+    result = _check(before, gripped, lifted)
+    assert result.raised(60)
+    u0, v0, u1, v1 = pixel_box(*NEIGHBOUR)
+    u, v = result.patch_center_uv
+    assert u0 <= u <= u1 and v0 <= v <= v1
+    assert result.patch_rise_m == pytest.approx(LIFT, abs=1e-3)
+    # A rise below min_rise is not one.
+    assert not check_lift(before, gripped, lifted, HAND, pixel_box(*TARGET), min_rise=0.02).raised(60)
+
+
+def test_what_the_grip_moved_before_the_lift_does_not_count():
+    before = frame_with_boxes([TARGET, NEIGHBOUR])
+    bumped = (NEIGHBOUR[0] + 0.01, *NEIGHBOUR[1:4], NEIGHBOUR[4] + 0.01)  # pushed and tipped by the fingers
+    gripped = frame_with_boxes([TARGET, bumped, *FINGERS])
+    lifted = frame_with_boxes([_raised(TARGET), bumped, *[_raised(f) for f in FINGERS]])
+    assert not _check(before, gripped, lifted).raised(60)
+
+
+def test_the_hand_is_left_out_only_where_the_hand_is():
+    slab = (0.06, -0.50, 0.02, 0.03, 0.02)  # a low neighbour against the target, under a finger
+    finger = (0.045, -0.50, 0.006, 0.01, 0.045)  # seen from above: its top, 2.5 cm over the slab
+    before = frame_with_boxes([TARGET, slab])
+    gripped = frame_with_boxes([TARGET, slab, finger])
+    lifted = frame_with_boxes([_raised(TARGET), slab, _raised(finger)])
+    box = pixel_box(*TARGET)
+    # A small margin round the target's box: the finger lies outside it.
+    assert not check_lift(before, gripped, lifted, HAND, box, margin_px=4).raised(60)
+    # The same pixels rise by LIFT, close above the slab: a rise, unless they are the hand.
+    elsewhere = top_down_grasp((0.2, -0.3, 0.05), 0.0).matrix()
+    assert check_lift(before, gripped, lifted, elsewhere, box, margin_px=4).raised(60)
+
+
+def test_the_arm_in_front_of_the_pile_is_left_out():
+    forearm = (-0.12, -0.40, 0.03, 0.06, 0.30)  # far above anything in `before`
+    before = frame_with_boxes([TARGET, NEIGHBOUR])
+    gripped = frame_with_boxes([TARGET, NEIGHBOUR, *FINGERS, forearm])
+    lifted = frame_with_boxes([_raised(TARGET), NEIGHBOUR, *[_raised(f) for f in FINGERS], _raised(forearm)])
+    assert not _check(before, gripped, lifted).raised(60)
+
+
+def test_a_long_target_beyond_its_detection_box_is_left_out_by_its_top_face():
+    bar = (0.0, -0.50, 0.10, 0.02, 0.05)
+    before = frame_with_boxes([bar])
+    gripped = frame_with_boxes([bar, *FINGERS])
+    lifted = frame_with_boxes([_raised(bar), *[_raised(f) for f in FINGERS]])
+    half_box = pixel_box(0.0, -0.50, 0.03, 0.02, 0.05)  # the detection saw only the bar's middle
+    assert _check(before, gripped, lifted, target_box=half_box).raised(60)
+    u0, v0, u1, v1 = half_box
+    face = top_face_mask(before, (u0 + u1) / 2, (v0 + v1) / 2)
+    assert face is not None and face.sum() > 1000
+    assert not _check(before, gripped, lifted, target_box=half_box, face=face).raised(60)
+
+
+def test_frames_from_a_moved_camera_or_of_another_size_are_refused():
+    before = frame_with_boxes([TARGET])
+    t = np.array(before.T_base_camera)
+    t[0, 3] += 0.01
+    moved = dataclasses.replace(before, T_base_camera=t)
+    with pytest.raises(ValueError, match="camera moved"):
+        _check(before, before, moved)
+    small = dataclasses.replace(before, depth_m=before.depth_m[:100, :100])
+    with pytest.raises(ValueError, match="differ in size"):
+        _check(before, small, before)
