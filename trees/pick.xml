@@ -179,7 +179,8 @@
       <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
       <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
       <output_port name="decision" type="any" default="{target_decision}">candidates, heights and reasons</output_port>
-      <description>Baseline without GrRN's relations: choose the object whose top is highest, measured in the depth image.</description>
+      <inout_port name="set_back" type="any" default="{set_back}">boxes of objects set back down after a test lift raised a neighbour; cleared once an object is removed</inout_port>
+      <description>Baseline without GrRN's relations: choose the object whose top is highest, measured in the depth image. Skips objects tried on this frame and objects set back after a test lift.</description>
     </Action>
     <Condition ID="VerifyHeld">
       <description>SUCCESS when the fingers stopped short of closed: something is between them.</description>

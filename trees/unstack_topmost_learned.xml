@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Ablation of the learned tree: the same learned perception (GrRN's detections, CSL-YOLO's rectangles),
-     the same grasp search, recoveries and limits as unstack.xml, but the target is simply the object whose
+     the same grasp search, test lift, recoveries and limits as unstack.xml, but the target is simply the object whose
      top is highest in the depth image: GrRN's relations are not used to choose it (SelectTopmost instead
      of SelectTarget). ComputeGraspPose still reads GrRN's support probabilities for shallow grasps, as in
      unstack.xml, so the only difference is the choice of target. Comparing the two on the same piles
@@ -30,7 +30,7 @@
             <Fallback>
               <Sequence>
                 <SubTree ID="PlanSecurePick" _autoremap="true"/>
-                <SubTree ID="ExecutePick" _autoremap="true"/>
+                <SubTree ID="ExecuteTestedPick" _autoremap="true"/>
                 <Perceive name="PerceiveAfter" frame="{frame_after}"/>
                 <DetectStack name="DetectAfter" source="grrn" score_threshold="0.3" frame="{frame_after}" graph="{graph_after}"/>
                 <VerifyRemoved before="{graph}" target="{target}" after="{graph_after}"/>
@@ -53,7 +53,7 @@
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
             <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" widen="0.025" turns="0;90;30;-30;60;-60" lean="40"/>
-            <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" plan="{plan}"/>
+            <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" plan="{plan}"/>
           </Sequence>
         </RetryUntilSuccessful>
       </Sequence>
@@ -181,7 +181,8 @@
       <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
       <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
       <output_port name="decision" type="any" default="{target_decision}">candidates, heights and reasons</output_port>
-      <description>Baseline without GrRN's relations: choose the object whose top is highest, measured in the depth image.</description>
+      <inout_port name="set_back" type="any" default="{set_back}">boxes of objects set back down after a test lift raised a neighbour; cleared once an object is removed</inout_port>
+      <description>Baseline without GrRN's relations: choose the object whose top is highest, measured in the depth image. Skips objects tried on this frame and objects set back after a test lift.</description>
     </Action>
     <Condition ID="VerifyHeld">
       <description>SUCCESS when the fingers stopped short of closed: something is between them.</description>

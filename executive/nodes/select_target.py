@@ -42,6 +42,9 @@ class _SelectBase(Node):
     def _tried(self, frame: RGBDFrame) -> tuple[int, ...]:
         return tuple(tried_on(self.get_input("tried") if self.has_input("tried") else None, frame.stamp))
 
+    def _set_back(self, graph: StackGraph) -> list[int]:
+        return set_back_detections(graph, self.get_input("set_back") if self.has_input("set_back") else None)
+
 
 class SelectTarget(_SelectBase):
     ID = "SelectTarget"
@@ -91,7 +94,7 @@ class SelectTarget(_SelectBase):
 
     def update(self) -> Status:
         graph, frame = self.get_input("graph"), self.get_input("frame")
-        set_back = set_back_detections(graph, self.get_input("set_back") if self.has_input("set_back") else None)
+        set_back = self._set_back(graph)
         tried = self._tried(frame)
         choice = select_secure_target(
             graph.detections,
@@ -145,27 +148,31 @@ def object_heights(frame: RGBDFrame, graph: StackGraph) -> list[float]:
 class SelectTopmost(_SelectBase):
     ID = "SelectTopmost"
     DESCRIPTION = (
-        "Baseline without GrRN's relations: choose the object whose top is highest, measured in the depth image."
+        "Baseline without GrRN's relations: choose the object whose top is highest, measured in the depth image. "
+        "Skips objects tried on this frame and objects set back after a test lift."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections (the adjacency is ignored)"),
         InputPort("frame", RGBDFrame, description="the frame with the depth image"),
         *TARGET_PORTS,
         OutputPort("decision", "any", description="candidates, heights and reasons", default="{target_decision}"),
+        SET_BACK_PORT,
     )
 
     def update(self) -> Status:
         graph, frame = self.get_input("graph"), self.get_input("frame")
-        tried = self._tried(frame)
+        tried, set_back = self._tried(frame), self._set_back(graph)
         heights = object_heights(frame, graph)
-        ranked = sorted((i for i in range(len(heights)) if i not in tried), key=lambda i: (-heights[i], i))
-        decision = {
-            "candidates": ranked,
-            "scores": {str(i): h for i, h in enumerate(heights)},
-            "reasons": {
-                str(i): ("tried already" if i in tried else f"top at z={heights[i]:.3f} m") for i in range(len(heights))
-            },
-        }
+        left = [i for i in range(len(heights)) if i not in tried and i not in set_back]
+        ranked = sorted(left, key=lambda i: (-heights[i], i))
+        reasons = {}
+        for i in range(len(heights)):
+            reasons[str(i)] = (
+                "tried already" if i in tried
+                else "set back: a test lift raised what rests on it" if i in set_back
+                else f"top at z={heights[i]:.3f} m"
+            )
+        decision = {"candidates": ranked, "scores": {str(i): h for i, h in enumerate(heights)}, "reasons": reasons}
         return self._finish(frame, graph, ranked[0] if ranked else None, decision)
 
 

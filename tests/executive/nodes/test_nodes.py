@@ -124,6 +124,16 @@ def test_select_topmost_picks_the_highest_top():
         frame=frame_with_boxes(boxes[:2]),
     )
     assert _tick(node) == Status.SUCCESS and bb.root.get("target") == 1
+    # Set back after a test lift: the next highest goes first.
+    set_back, bb = _node(
+        SelectTopmost,
+        {"graph": "{graph}", "frame": "{frame}", "target": "{target}"},
+        ctx,
+        graph=StackGraph(dets, np.zeros((3, 3))),
+        frame=frame_with_boxes(boxes[:2]),
+        set_back=[dets[1].box_xyxy],
+    )
+    assert _tick(set_back) == Status.SUCCESS and bb.root.get("target") == 0
 
 
 def test_select_random_is_seeded():
