@@ -135,3 +135,69 @@ def test_a_held_box_stays_between_the_fingers_through_the_transfer(twin):
     assert 0.085 - backend.gripper.finger_positions().sum() == pytest.approx(0.085, abs=0.002)
     backend.clock.advance(0.5)
     assert world.in_tray(can.body), "the released can fell into the tray"
+
+
+def _pick_and_release(category: str, instance: int, xy, turn: float, yaw: float) -> tuple[bool, bool, bool]:
+    """One object standing alone: a top-down grasp across it (pads 15 mm down its side), lift, carry to the
+    tray, open, retreat, each step run in 50 ms ticks until the arm or the hand stops, as a tree would.
+    Returns (held after the lift, still touching the arm, in the tray)."""
+    import pybullet as pb
+
+    from twin.objects import instance_shape
+
+    world = World(with_arm=True)
+    try:
+        backend = TwinBackend(world, CameraModel(), Lighting())
+        backend.arm.reset(OBSERVE_Q)
+        backend.gripper.open()
+        shape = instance_shape(category, instance)
+        obj = world.add_object(ObjectSpec(category, instance, shape), np.array([*xy, shape.height / 2 + 0.001]),
+                               np.array(pb.getQuaternionFromEuler([0, 0, turn])))
+        backend.clock.advance(0.5)
+        p, _ = world.pose(obj.body)
+        grasp = top_down_grasp([p[0], p[1], p[2] + shape.height / 2 - 0.003], yaw)
+        kin, limits = Kinematics.from_urdf(), load_limits()
+        plan = plan_pick(kin, backend.arm.joint_state().position, grasp, top_down_grasp((0.3, 0.25, 0.13), 0.0), limits)
+
+        def tick_until_still(moving, limit_s: float) -> None:
+            t0 = backend.clock.now()
+            while moving() and backend.clock.now() - t0 < limit_s:
+                backend.clock.advance(0.05)
+
+        def run(segment: str) -> None:
+            backend.arm.execute(plan[segment].trajectory)
+            tick_until_still(backend.arm.is_moving, plan[segment].trajectory.duration + 2)
+
+        backend.gripper.open(min(0.085, 2 * shape.radius + 0.02))
+        backend.clock.advance(0.5)
+        run("to_pregrasp")
+        run("approach")
+        backend.gripper.close(20.0)
+        tick_until_still(backend.gripper.is_moving, 3.0)
+        run("lift")
+        held = backend.gripper.is_holding()
+        run("transfer")
+        backend.gripper.open()
+        tick_until_still(backend.gripper.is_moving, 3.0)
+        run("retreat")
+        backend.clock.advance(1.0)
+        touching = bool(pb.getContactPoints(bodyA=world.arm, bodyB=obj.body, physicsClientId=world.client))
+        return held, touching, world.in_tray(obj.body)
+    finally:
+        world.close()
+
+
+@pytest.mark.parametrize(
+    "category, instance, xy, turn, yaw",
+    [
+        ("can", 1, (0.021852, -0.513699), 1.952979, -0.699955),
+        ("can", 1, (-0.053763, -0.514320), -2.024936, -0.492392),
+        ("mug", 0, (0.023085, -0.556917), -2.602228, -0.285498),
+        ("plate", 0, (-0.044796, -0.493427), -2.723968, 0.697171),
+    ],
+)
+def test_a_cylinder_released_over_the_tray_leaves_the_open_hand(category, instance, xy, turn, yaw):
+    # Four of the fourteenth session's isolated pick-and-release trials in which the object stayed on an
+    # open finger (each fails with FINGER_CONTACT_PROCESSING_M at PyBullet's default, all contact points).
+    held, touching, in_tray = _pick_and_release(category, instance, xy, turn, yaw)
+    assert held and not touching and in_tray
