@@ -45,8 +45,8 @@ class VerifyLiftedAlone(Node):
         "test lift (PlanPick's test_lift) along the same camera rays, leaving out the arm (found against the "
         "round's frame), the hand, and the target's box and top face (grown by margin_px). SUCCESS when no patch of "
         "min_pixels pixels rose by min_rise to max_rise: nothing rests or leans on the object. Otherwise "
-        "FAILURE, and the target's box is added to set_back, so that SelectTarget leaves it until something "
-        "else has been removed. Needs a camera fixed in the base frame; the arm must be at the test lift."
+        "FAILURE, and the target's box is added to set_back, so that SelectTarget and SelectTopmost leave it until "
+        "something else has been removed. Needs a camera fixed in the base frame; the arm must be at the test lift."
     )
     PORTS = (
         InputPort("before", RGBDFrame, default="{frame}", description="the round's frame (the arm out of view)"),
@@ -94,8 +94,9 @@ class VerifyLiftedAlone(Node):
             boxes = list(set_back) if isinstance(set_back, list) else []
             self.set_output("set_back", boxes + [tuple(float(c) for c in box)])
             self.feedback_message = (
-                f"{result.patch_pixels} px around {result.patch_center_uv} rose up to {result.patch_rise_m * 1000:.0f} "
-                f"mm with target {target} ({graph.detections[target].label}): something rests on it; set it back"
+                f"{result.patch_pixels} px around {result.patch_center_uv} rose up to "
+                f"{result.patch_rise_m * 1000:.0f} mm with target {target} ({graph.detections[target].label}): "
+                "something rests or leans on it; set it back"
             )
         ctx.events.emit(
             "verify", check="lifted_alone", ok=ok, patch_pixels=result.patch_pixels,
