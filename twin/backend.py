@@ -33,12 +33,6 @@ FINGER_LATCH_SQUEEZE_M = 0.003  # a stalled finger's frozen command lies this fa
 # some cylinder-against-box contacts with the normal the wrong way round, the contact then pushes the
 # finger inwards as hard as the motor pulls it out, and the can rode away in the "open" hand.
 FINGER_OPEN_FORCE_N = 40.0
-# The solver takes up only the fingers' touching contacts (distance ≤ 0), not the ones PyBullet keeps a
-# little apart. With its default (every contact point kept), 6 of 300 cans, plates, cups and mugs picked
-# alone stayed on an open finger after the release, held by contact points on the pad's inner face whose
-# normals pointed both ways; with 0, none of the same 300 did, and all 300 were held as before
-# (the fourteenth session's isolated pick-and-release trials). Only the fingers change: the piles settle as before.
-FINGER_CONTACT_PROCESSING_M = 0.0
 
 
 def _joint_map(world: World) -> dict[str, int]:
@@ -177,12 +171,7 @@ class TwinGripper:
         self._latched: list[float | None] = [None, None]  # per finger: the frozen command
         for j in self.joints:
             pb.changeDynamics(
-                world.arm,
-                j,
-                lateralFriction=friction,
-                spinningFriction=0.01,
-                contactProcessingThreshold=FINGER_CONTACT_PROCESSING_M,
-                physicsClientId=world.client,
+                world.arm, j, lateralFriction=friction, spinningFriction=0.01, physicsClientId=world.client
             )
         clock.on_step(self._control)
 
