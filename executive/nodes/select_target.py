@@ -12,6 +12,7 @@ from perception.reasoning import select_secure_target
 from perception.types import StackGraph
 from robot.types import RGBDFrame
 
+SET_BACK_REASON = "set back: a test lift raised what rests on it"
 TARGET_PORTS = (
     OutputPort("target", int, description="index of the chosen object in graph.detections"),
     InoutPort(
@@ -109,7 +110,7 @@ class SelectTarget(_SelectBase):
         reasons = {str(k): v for k, v in choice.reasons.items()}
         for i in set_back:
             if i not in tried:
-                reasons[str(i)] = "set back: a test lift raised what rests on it"
+                reasons[str(i)] = SET_BACK_REASON
         decision = {
             "candidates": choice.candidates,
             "scores": {str(k): v for k, v in choice.scores.items()},
@@ -169,7 +170,7 @@ class SelectTopmost(_SelectBase):
         for i in range(len(heights)):
             reasons[str(i)] = (
                 "tried already" if i in tried
-                else "set back: a test lift raised what rests on it" if i in set_back
+                else SET_BACK_REASON if i in set_back
                 else f"top at z={heights[i]:.3f} m"
             )
         decision = {"candidates": ranked, "scores": {str(i): h for i, h in enumerate(heights)}, "reasons": reasons}
