@@ -70,6 +70,7 @@ def select_secure_target(
     heights: list[float] | None = None,
     rise_m: float = 0.0,
     rise_overlap: float = 0.25,
+    rests_on: tuple[tuple[int, int], ...] = (),
 ) -> TargetChoice:
     """Pick an object nothing rests on.
 
@@ -86,13 +87,19 @@ def select_secure_target(
       top more than rise_m higher.
       Whatever rests on an object overlaps it seen from above and stands higher, so this catches the
       relations the network missed, at the price of waiting for a taller neighbour to go first.
+    - `rests_on`: pairs (upper, lower) the robot has seen for itself (upper rose when lower was lifted a
+      little): they override the network's two probabilities for that pair, and lower does not count as
+      standing over upper for `rise_m`.
     """
     if heights is not None and len(heights) != len(detections):
         raise ValueError(f"heights: expected one per detection ({len(detections)}), got {len(heights)}")
     if rise_m > 0 and heights is None:
         raise ValueError("rise_m: needs the objects' heights")
     n = len(detections)
-    p = np.asarray(p, dtype=np.float64).reshape(n, n)
+    p = np.array(p, dtype=np.float64).reshape(n, n)
+    for upper, lower in rests_on:
+        if upper != lower and 0 <= upper < n and 0 <= lower < n:
+            p[upper, lower], p[lower, upper] = 1.0, 0.0
     a = decide_edges(p, edge_threshold)
     p_cover = p.copy()
     np.fill_diagonal(p_cover, 0.0)
@@ -108,11 +115,19 @@ def select_secure_target(
         elif a[:, i].any() or covered_by[i] > cover_threshold:
             on_top = [k for k in range(n) if a[k, i] or p_cover[k, i] > cover_threshold]
             reasons[i] = f"covered by {on_top} (max P={covered_by[i]:.2f})"
-        elif rise_m > 0 and (above := _higher_overlapping(detections, heights, i, rise_m, rise_overlap)):
+        elif rise_m > 0 and (
+            above := [
+                k
+                for k in _higher_overlapping(detections, heights, i, rise_m, rise_overlap)
+                if (i, k) not in rests_on
+            ]
+        ):
             reasons[i] = f"under {above}: their boxes overlap it and their tops stand more than {rise_m:.3f} m higher"
         else:
             candidates.append(i)
             reasons[i] = "top of a chain" if i in tops else "uncovered"
+            if lifted_with := [lower for upper, lower in rests_on if upper == i]:
+                reasons[i] += f" (rose with {lifted_with} at a test lift: rests on it)"
     if heights is None:
         ranked = sorted(candidates, key=lambda i: (i not in tops, -detections[i].score, i))
     else:

@@ -163,8 +163,8 @@
       <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
       <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
       <output_port name="decision" type="any" default="{target_decision}">candidates, scores and reasons</output_port>
-      <inout_port name="set_back" type="any" default="{set_back}">boxes of objects set back down after a test lift raised a neighbour; cleared once an object is removed</inout_port>
-      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Ties among candidates go to the higher detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). With rise &gt; 0 (and prefer=height), an object under a detection that overlaps its box and stands more than rise higher in the depth image counts as covered too. Skips objects tried on this frame, and objects set back after a test lift (a detection whose box overlaps a set_back box by IoU &gt; 0.5).</description>
+      <inout_port name="set_back" type="any" default="{set_back}">objects set back down after a test lift raised a neighbour: each {box, riser_uv}, the object's box and the centre of the patch that rose (None when unknown); cleared once a target has left the pile</inout_port>
+      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Ties among candidates go to the higher detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). With rise &gt; 0 (and prefer=height), an object under a detection that overlaps its box and stands more than rise higher in the depth image counts as covered too. Skips objects tried on this frame, and objects set back after a test lift (a detection whose box overlaps a set_back box by IoU &gt; 0.5); the detection under the centre of what rose at that test lift counts as resting on the set-back object, whatever the network says of the pair.</description>
     </Action>
     <Action ID="SelectTopmost">
       <input_port name="graph" type="StackGraph">detections (the adjacency is ignored)</input_port>
@@ -172,7 +172,7 @@
       <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
       <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
       <output_port name="decision" type="any" default="{target_decision}">candidates, heights and reasons</output_port>
-      <inout_port name="set_back" type="any" default="{set_back}">boxes of objects set back down after a test lift raised a neighbour; cleared once an object is removed</inout_port>
+      <inout_port name="set_back" type="any" default="{set_back}">objects set back down after a test lift raised a neighbour: each {box, riser_uv}, the object's box and the centre of the patch that rose (None when unknown); cleared once a target has left the pile</inout_port>
       <description>Baseline without GrRN's relations: choose the object whose top is highest, measured in the depth image. Skips objects tried on this frame and objects set back after a test lift.</description>
     </Action>
     <Condition ID="VerifyHeld">
@@ -189,16 +189,16 @@
       <input_port name="max_rise" type="float" default="0.04">higher than this is the arm in front (m)</input_port>
       <input_port name="min_pixels" type="int" default="60">a patch of this many risen pixels is something lifted</input_port>
       <input_port name="margin_px" type="int" default="20">the target's box grown by this many pixels</input_port>
-      <inout_port name="set_back" type="any" default="{set_back}">boxes of objects set back down after a test lift raised a neighbour; cleared once an object is removed</inout_port>
-      <description>The test lift's check (executive/lift_check.py): compare the frame after the grip with the one at the test lift (PlanPick's test_lift) along the same camera rays, leaving out the arm (found against the round's frame), the hand, and the target's box and top face (grown by margin_px). SUCCESS when no patch of min_pixels pixels rose by min_rise to max_rise: nothing rests or leans on the object. Otherwise FAILURE, and the target's box is added to set_back, so that SelectTarget and SelectTopmost leave it until something else has been removed. Needs a camera fixed in the base frame; the arm must be at the test lift.</description>
+      <inout_port name="set_back" type="any" default="{set_back}">objects set back down after a test lift raised a neighbour: each {box, riser_uv}, the object's box and the centre of the patch that rose (None when unknown); cleared once a target has left the pile</inout_port>
+      <description>The test lift's check (executive/lift_check.py): compare the frame after the grip with the one at the test lift (PlanPick's test_lift) along the same camera rays, leaving out the arm (found against the round's frame), the hand, and the target's box and top face (grown by margin_px). SUCCESS when no patch of min_pixels pixels rose by min_rise to max_rise: nothing rests or leans on the object. Otherwise FAILURE, and the target's box is added to set_back with the centre of the patch that rose, so that SelectTarget and SelectTopmost leave it until something else has been removed, and SelectTarget takes the detection under that centre to rest on it. Needs a camera fixed in the base frame; the arm must be at the test lift.</description>
     </Condition>
     <Condition ID="VerifyRemoved">
       <input_port name="before" type="StackGraph">the scene the pick was planned on</input_port>
       <input_port name="target" type="int">the picked object's index in `before`</input_port>
       <input_port name="after" type="StackGraph">the scene after the pick</input_port>
       <input_port name="iou" type="float" default="0.3">box IoU that counts as the same place (loose: objects the target hid grow)</input_port>
-      <inout_port name="set_back" type="any" default="{set_back}">boxes of objects set back down after a test lift raised a neighbour; cleared once an object is removed</inout_port>
-      <description>Compare the scene before and after the pick: SUCCESS when no detection of the new frame sits where the target was (box IoU ≤ iou) and every other object is still found where it was (IoU &gt; iou). On SUCCESS set_back is emptied: what a test lift left may be free now.</description>
+      <inout_port name="set_back" type="any" default="{set_back}">objects set back down after a test lift raised a neighbour: each {box, riser_uv}, the object's box and the centre of the patch that rose (None when unknown); cleared once a target has left the pile</inout_port>
+      <description>Compare the scene before and after the pick: SUCCESS when no detection of the new frame sits where the target was (box IoU ≤ iou) and every other object is still found where it was (IoU &gt; iou). Once the target has left its place (whether or not others moved) set_back is emptied: the pile changed, and what a test lift left may be free now.</description>
     </Condition>
   </TreeNodesModel>
 </root>

@@ -7,7 +7,7 @@ from py_trees.common import Status
 
 from executive.bt import InoutPort, InputPort, Node, OutputPort
 from executive.nodes.attempts import remember, tried_on
-from executive.nodes.verify import SET_BACK_PORT, box_iou
+from executive.nodes.verify import SET_BACK_PORT, box_iou, set_back_entries
 from perception.reasoning import select_secure_target
 from perception.types import StackGraph
 from robot.types import RGBDFrame
@@ -56,7 +56,9 @@ class SelectTarget(_SelectBase):
         "detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). "
         "With rise > 0 (and prefer=height), an object under a detection that overlaps its box and stands more "
         "than rise higher in the depth image counts as covered too. Skips objects tried on this frame, and "
-        "objects set back after a test lift (a detection whose box overlaps a set_back box by IoU > 0.5)."
+        "objects set back after a test lift (a detection whose box overlaps a set_back box by IoU > 0.5); the "
+        "detection under the centre of what rose at that test lift counts as resting on the set-back object, "
+        "whatever the network says of the pair."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections and adjacency probabilities"),
@@ -106,6 +108,7 @@ class SelectTarget(_SelectBase):
             exclude=tuple(sorted(set(tried) | set(set_back))),
             heights=object_heights(frame, graph) if self.get_input("prefer") == "height" else None,
             rise_m=self.get_input("rise"),
+            rests_on=risers(graph, self.get_input("set_back") if self.has_input("set_back") else None),
         )
         reasons = {str(k): v for k, v in choice.reasons.items()}
         for i in set_back:
@@ -121,8 +124,32 @@ class SelectTarget(_SelectBase):
 
 def set_back_detections(graph: StackGraph, set_back, iou: float = 0.5) -> list[int]:
     """Indices of the detections that overlap a set-back box by more than iou."""
-    boxes = set_back if isinstance(set_back, list) else []
+    boxes = [e["box"] for e in set_back_entries(set_back)]
     return [i for i, d in enumerate(graph.detections) if any(box_iou(d.box_xyxy, b) > iou for b in boxes)]
+
+
+def risers(graph: StackGraph, set_back, iou: float = 0.5) -> tuple[tuple[int, int], ...]:
+    """(upper, lower) pairs a test lift showed: lower is the set-back detection, upper the smallest other
+    detection whose box holds the centre of the patch that rose with it. The patch lies outside lower's box
+    (the check leaves that out), so it is the part of upper that stuck out."""
+    pairs = []
+    for entry in set_back_entries(set_back):
+        if entry.get("riser_uv") is None:
+            continue
+        u, v = entry["riser_uv"]
+        lower = [i for i, d in enumerate(graph.detections) if box_iou(d.box_xyxy, entry["box"]) > iou]
+        holding = [
+            i for i, d in enumerate(graph.detections)
+            if i not in lower and d.box_xyxy[0] <= u <= d.box_xyxy[2] and d.box_xyxy[1] <= v <= d.box_xyxy[3]
+        ]
+        if lower and holding:
+            upper = min(holding, key=lambda i: _area(graph.detections[i].box_xyxy))
+            pairs += [(upper, k) for k in lower]
+    return tuple(pairs)
+
+
+def _area(box: tuple) -> float:
+    return max(0.0, box[2] - box[0]) * max(0.0, box[3] - box[1])
 
 
 def object_heights(frame: RGBDFrame, graph: StackGraph) -> list[float]:

@@ -32,9 +32,22 @@ SET_BACK_PORT = InoutPort(
     "set_back",
     "any",
     default="{set_back}",
-    description="boxes of objects set back down after a test lift raised a neighbour; cleared once an object "
-    "is removed",
+    description="objects set back down after a test lift raised a neighbour: each {box, riser_uv}, the object's box "
+    "and the centre of the patch that rose (None when unknown); cleared once a target has left the pile",
 )
+
+
+def set_back_entry(box: tuple, riser_uv: tuple[int, int] | None) -> dict:
+    """One set_back item: the set-back object's box, and where in the image what rose with it was."""
+    return {"box": tuple(float(c) for c in box), "riser_uv": None if riser_uv is None else tuple(riser_uv)}
+
+
+def set_back_entries(value) -> list[dict]:
+    """The set_back port's items, a bare box read as an entry without a riser."""
+    entries = []
+    for item in value if isinstance(value, list) else []:
+        entries.append(item if isinstance(item, dict) else set_back_entry(item, None))
+    return entries
 
 
 class VerifyLiftedAlone(Node):
@@ -45,8 +58,10 @@ class VerifyLiftedAlone(Node):
         "test lift (PlanPick's test_lift) along the same camera rays, leaving out the arm (found against the "
         "round's frame), the hand, and the target's box and top face (grown by margin_px). SUCCESS when no patch of "
         "min_pixels pixels rose by min_rise to max_rise: nothing rests or leans on the object. Otherwise "
-        "FAILURE, and the target's box is added to set_back, so that SelectTarget and SelectTopmost leave it until "
-        "something else has been removed. Needs a camera fixed in the base frame; the arm must be at the test lift."
+        "FAILURE, and the target's box is added to set_back with the centre of the patch that rose, so that "
+        "SelectTarget and SelectTopmost leave it until something else has been removed, and SelectTarget takes "
+        "the detection under that centre to rest on it. Needs a camera fixed in the base frame; the arm must be "
+        "at the test lift."
     )
     PORTS = (
         InputPort("before", RGBDFrame, default="{frame}", description="the round's frame (the arm out of view)"),
@@ -90,9 +105,8 @@ class VerifyLiftedAlone(Node):
         if ok:
             self.feedback_message = f"nothing rose with it (largest risen patch {result.patch_pixels} px)"
         else:
-            set_back = self.get_input("set_back") if self.has_input("set_back") else None
-            boxes = list(set_back) if isinstance(set_back, list) else []
-            self.set_output("set_back", boxes + [tuple(float(c) for c in box)])
+            entries = set_back_entries(self.get_input("set_back") if self.has_input("set_back") else None)
+            self.set_output("set_back", entries + [set_back_entry(box, result.patch_center_uv)])
             self.feedback_message = (
                 f"{result.patch_pixels} px around {result.patch_center_uv} rose up to "
                 f"{result.patch_rise_m * 1000:.0f} mm with target {target} ({graph.detections[target].label}): "
@@ -118,8 +132,9 @@ class VerifyRemoved(Node):
     KIND = "Condition"
     DESCRIPTION = (
         "Compare the scene before and after the pick: SUCCESS when no detection of the new frame sits where the "
-        "target was (box IoU ≤ iou) and every other object is still found where it was (IoU > iou). On SUCCESS "
-        "set_back is emptied: what a test lift left may be free now."
+        "target was (box IoU ≤ iou) and every other object is still found where it was (IoU > iou). Once the "
+        "target has left its place (whether or not others moved) set_back is emptied: the pile changed, and what a "
+        "test lift left may be free now."
     )
     PORTS = (
         InputPort("before", StackGraph, description="the scene the pick was planned on"),
@@ -146,8 +161,11 @@ class VerifyRemoved(Node):
             else ("target still there" if target_still_there else "") + (f" objects {moved} moved" if moved else "")
         )
         self.context.events.emit("verify", check="removed", ok=ok, target_still_there=target_still_there, moved=moved)
-        if ok and self.has_input("set_back") and self.get_input("set_back"):
-            self.set_output("set_back", [])  # the pile changed: what was set back may be free now
+        # The pile changed, so what was set back may be free now. Not only on SUCCESS: a removal that nudged a
+        # neighbour (or a detector that found a neighbour's box a little elsewhere) fails the check, and a set-back
+        # object kept for good leaves a pile that nothing else can be taken from.
+        if not target_still_there and self.has_input("set_back") and self.get_input("set_back"):
+            self.set_output("set_back", [])
         return Status.SUCCESS if ok else Status.FAILURE
 
 

@@ -72,3 +72,20 @@ def test_the_rise_rule_needs_heights():
     dets = [Detection((0, 0, 10, 10), "box", 0.9)] * 2
     with pytest.raises(ValueError, match="heights"):
         select_secure_target(dets, np.zeros((2, 2)), rise_m=0.01)
+
+
+def test_what_a_test_lift_showed_overrides_the_network_for_that_pair():
+    # Pile 3,300,029: a plate lay on a bar; GrRN had it the other way round (P(bar on plate) = 0.84), and the
+    # test lift of the bar raised the plate. With the pair known, the plate is free and the bar stays covered.
+    dets = [Detection((200, 200, 320, 240), "bar", 0.6), Detection((240, 170, 300, 230), "plate", 0.5)]
+    p = np.array([[0, 0.84], [0.1, 0]])
+    heights = [0.05, 0.03]
+    assert select_secure_target(dets, p, rule="uncovered").candidates == [0]
+    known = select_secure_target(dets, p, rule="uncovered", rests_on=((1, 0),))
+    assert known.candidates == [1] and "covered by [1]" in known.reasons[0]
+    assert "rose with [0] at a test lift" in known.reasons[1]
+    # The rise rule does not count the lower object as standing over the one that rose with it.
+    risen = select_secure_target(dets, p, rule="uncovered", heights=heights, rise_m=0.01, rests_on=((1, 0),))
+    assert risen.candidates == [1]
+    # The caller's matrix is left as it was.
+    assert p[0, 1] == 0.84 and p[1, 0] == 0.1

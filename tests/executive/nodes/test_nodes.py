@@ -23,7 +23,8 @@ from executive.nodes import (
     VerifyLiftedAlone,
     VerifyRemoved,
 )
-from executive.nodes.verify import box_iou
+from executive.nodes.select_target import risers
+from executive.nodes.verify import box_iou, set_back_entry
 from perception.types import Detection, GraspRect, StackGraph
 from tests.executive.nodes.fake_world import context, frame_with_boxes, pixel_box
 
@@ -397,7 +398,11 @@ def test_verify_lifted_alone_sets_the_target_back_when_a_neighbour_rose_with_it(
     carried, bb = _node(VerifyLiftedAlone, LIFTED_ATTRS, ctx, b=before, g=gripped, l=lifted, graph=graph, t=2,
                         grasp=grasp)
     assert _tick(carried) == Status.FAILURE and "set it back" in carried.feedback_message
-    assert bb.root.get("set_back") == [tuple(graph.detections[2].box_xyxy)]
+    (entry,) = bb.root.get("set_back")
+    assert entry["box"] == tuple(graph.detections[2].box_xyxy)
+    u, v = entry["riser_uv"]  # the centre of what rose: on the neighbours, outside the target's box
+    x1, y1, x2, y2 = graph.detections[0].box_xyxy
+    assert x1 <= u <= x2 and y1 <= v <= y2
 
     # SelectTarget leaves the set-back object, with the reason, until VerifyRemoved sees a pick succeed.
     decisions = []
@@ -411,6 +416,50 @@ def test_verify_lifted_alone_sets_the_target_back_when_a_neighbour_rose_with_it(
                                clock=ctx.backend.clock, blackboard=bb)
     bb.root.set("gone", gone)
     assert _tick(removed) == Status.SUCCESS and bb.root.get("set_back") == []
+
+
+def test_select_target_takes_what_rose_at_a_test_lift_to_rest_on_the_set_back_object():
+    ctx = context()
+    # The network says 2 rests on 0 (0 covered); the test lift of 2 raised a patch inside 0's box.
+    adjacency = np.zeros((3, 3))
+    adjacency[2, 0] = 0.9
+    graph = _graph(adjacency)
+    x1, y1, x2, y2 = graph.detections[0].box_xyxy
+    riser = (int(x1 + 2), int((y1 + y2) / 2))
+    attrs = {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "rule": "uncovered"}
+    decisions = []
+    ctx.events.subscribe(lambda e, d: decisions.append(d) if e == "decision" else None)
+    plain, bb = _node(SelectTarget, attrs, ctx, graph=graph, frame=frame_with_boxes(BOXES),
+                      set_back=[set_back_entry(graph.detections[2].box_xyxy, None)])
+    assert _tick(plain) == Status.SUCCESS and bb.root.get("target") == 1
+    assert decisions[-1]["reasons"]["0"].startswith("covered by [2]")
+    known, bb = _node(SelectTarget, attrs, ctx, graph=graph, frame=frame_with_boxes(BOXES),
+                      set_back=[set_back_entry(graph.detections[2].box_xyxy, riser)])
+    assert risers(graph, bb.root.get("set_back")) == ((0, 2),)
+    assert _tick(known) == Status.SUCCESS and bb.root.get("target") == 0
+    reasons = decisions[-1]["reasons"]
+    assert "rose with [2] at a test lift" in reasons["0"] and reasons["2"].startswith("set back")
+    # A point inside two boxes (1 lies on 0, inside its outline) goes to the smaller one; none without a point.
+    bx1, by1, bx2, by2 = graph.detections[1].box_xyxy
+    u1, v1 = (bx1 + bx2) / 2, (by1 + by2) / 2
+    assert risers(graph, [set_back_entry(graph.detections[2].box_xyxy, (u1, v1))]) == ((1, 2),)
+    assert risers(graph, [set_back_entry(graph.detections[2].box_xyxy, None)]) == ()
+
+
+def test_verify_removed_empties_set_back_once_the_target_is_gone_even_when_a_neighbour_moved():
+    ctx = context()
+    before = _graph(np.zeros((3, 3)))
+    nudged = StackGraph(
+        [Detection(tuple(c + 40 for c in before.detections[0].box_xyxy), "box", 0.9, 0), before.detections[1]],
+        np.zeros((2, 2)),
+    )
+    attrs = {"before": "{b}", "target": "2", "after": "{a}"}
+    entry = set_back_entry(before.detections[0].box_xyxy, None)
+    moved, bb = _node(VerifyRemoved, attrs, ctx, b=before, a=nudged, set_back=[entry])
+    assert _tick(moved) == Status.FAILURE and "moved" in moved.feedback_message
+    assert bb.root.get("set_back") == []
+    still, bb = _node(VerifyRemoved, attrs, ctx, b=before, a=before, set_back=[entry])
+    assert _tick(still) == Status.FAILURE and bb.root.get("set_back") == [entry]
 
 
 def test_verify_lifted_alone_checks_its_rise_ports():
