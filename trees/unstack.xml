@@ -12,7 +12,10 @@
      that lies as much (or more) inside a smaller detection's box is left to that object (exclusive): its
      fingers would close on the neighbour. Where the depth image shows the top surface leaning 20-40°
      along the closing axis, the hand comes down its normal, the pads square to the leaning faces
-     (lean="40"; straight-down pads on such faces squeeze the object out). When nothing scores 0.3 but the depth image
+     (lean="40"; straight-down pads on such faces squeeze the object out). The grasp is shallow (the pads
+     only 15 mm down the sides) as soon as GrRN gives the target a support above 0.15 (support_threshold): its
+     "rests on" probabilities run low, and pads that go deeper under a plate or a bar close on what it lies on
+     and lift both. When nothing scores 0.3 but the depth image
      shows something in the pile region, GrRN looks again down to 0.1. Every pick starts with a test lift
      (ExecuteTestedPick, probe_height="0.012"): the camera looks after the grip and again 12 mm up; an
      object that lifted anything else with it is set back down and left until another object has gone
@@ -66,7 +69,7 @@
         <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
-            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" widen="0.025" turns="0;90;30;-30;60;-60" lean="40"/>
+            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40"/>
             <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" plan="{plan}"/>
           </Sequence>
         </RetryUntilSuccessful>

@@ -2,8 +2,8 @@
 <!-- Ablation of the learned tree: the same learned perception (GrRN's detections, CSL-YOLO's rectangles),
      the same grasp search, test lift, recoveries and limits as unstack.xml, but the target is simply the object whose
      top is highest in the depth image: GrRN's relations are not used to choose it (SelectTopmost instead
-     of SelectTarget). ComputeGraspPose still reads GrRN's support probabilities for shallow grasps, as in
-     unstack.xml, so the only difference is the choice of target. Comparing the two on the same piles
+     of SelectTarget). ComputeGraspPose still reads GrRN's support probabilities for shallow grasps (above
+     0.15), as in unstack.xml, so the only difference is the choice of target. Comparing the two on the same piles
      measures what the relations are worth. Needs the shipped weights. -->
 <root BTCPP_format="4" main_tree_to_execute="Unstack">
   <include path="pick.xml"/>
@@ -52,7 +52,7 @@
         <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
-            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" widen="0.025" turns="0;90;30;-30;60;-60" lean="40"/>
+            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40"/>
             <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" plan="{plan}"/>
           </Sequence>
         </RetryUntilSuccessful>
