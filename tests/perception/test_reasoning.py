@@ -75,8 +75,8 @@ def test_the_rise_rule_needs_heights():
 
 
 def test_what_a_test_lift_showed_overrides_the_network_for_that_pair():
-    # Pile 3,300,029: a plate lay on a bar; GrRN had it the other way round (P(bar on plate) = 0.84), and the
-    # test lift of the bar raised the plate. With the pair known, the plate is free and the bar stays covered.
+    # Modelled on pile 3,300,029: GrRN puts a bar on a plate (P = 0.84), and the test lift of the bar raised the
+    # plate, so the plate lies on the bar. With the pair known, the plate is free and the bar covered.
     dets = [Detection((200, 200, 320, 240), "bar", 0.6), Detection((240, 170, 300, 230), "plate", 0.5)]
     p = np.array([[0, 0.84], [0.1, 0]])
     heights = [0.05, 0.03]
