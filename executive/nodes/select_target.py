@@ -43,8 +43,11 @@ class _SelectBase(Node):
     def _tried(self, frame: RGBDFrame) -> tuple[int, ...]:
         return tuple(tried_on(self.get_input("tried") if self.has_input("tried") else None, frame.stamp))
 
+    def _set_back_value(self):
+        return self.get_input("set_back") if self.has_input("set_back") else None
+
     def _set_back(self, graph: StackGraph) -> list[int]:
-        return set_back_detections(graph, self.get_input("set_back") if self.has_input("set_back") else None)
+        return set_back_detections(graph, self._set_back_value())
 
 
 class SelectTarget(_SelectBase):
@@ -108,7 +111,7 @@ class SelectTarget(_SelectBase):
             exclude=tuple(sorted(set(tried) | set(set_back))),
             heights=object_heights(frame, graph) if self.get_input("prefer") == "height" else None,
             rise_m=self.get_input("rise"),
-            rests_on=risers(graph, self.get_input("set_back") if self.has_input("set_back") else None),
+            rests_on=risers(graph, self._set_back_value()),
         )
         reasons = {str(k): v for k, v in choice.reasons.items()}
         for i in set_back:
@@ -124,8 +127,7 @@ class SelectTarget(_SelectBase):
 
 def set_back_detections(graph: StackGraph, set_back, iou: float = 0.5) -> list[int]:
     """Indices of the detections that overlap a set-back box by more than iou."""
-    boxes = [e["box"] for e in set_back_entries(set_back)]
-    return [i for i, d in enumerate(graph.detections) if any(box_iou(d.box_xyxy, b) > iou for b in boxes)]
+    return sorted({i for entry in set_back_entries(set_back) for i in _detections_at(graph, entry["box"], iou)})
 
 
 def risers(graph: StackGraph, set_back, iou: float = 0.5) -> tuple[tuple[int, int], ...]:
@@ -137,19 +139,19 @@ def risers(graph: StackGraph, set_back, iou: float = 0.5) -> tuple[tuple[int, in
         if entry.get("riser_uv") is None:
             continue
         u, v = entry["riser_uv"]
-        lower = [i for i, d in enumerate(graph.detections) if box_iou(d.box_xyxy, entry["box"]) > iou]
+        lower = _detections_at(graph, entry["box"], iou)
         holding = [
             i for i, d in enumerate(graph.detections)
             if i not in lower and d.box_xyxy[0] <= u <= d.box_xyxy[2] and d.box_xyxy[1] <= v <= d.box_xyxy[3]
         ]
         if lower and holding:
-            upper = min(holding, key=lambda i: _area(graph.detections[i].box_xyxy))
+            upper = min(holding, key=lambda i: graph.detections[i].area)
             pairs += [(upper, k) for k in lower]
     return tuple(pairs)
 
 
-def _area(box: tuple) -> float:
-    return max(0.0, box[2] - box[0]) * max(0.0, box[3] - box[1])
+def _detections_at(graph: StackGraph, box: tuple, iou: float) -> list[int]:
+    return [i for i, d in enumerate(graph.detections) if box_iou(d.box_xyxy, box) > iou]
 
 
 def object_heights(frame: RGBDFrame, graph: StackGraph) -> list[float]:
