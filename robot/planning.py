@@ -15,7 +15,9 @@ by robot.validation.
   lift         back out along the approach by lift_height (straight up for a top-down grasp; a leaning
                grasp draws the object out the way the hand came in, which the arm can also reach)
   transfer     joint move to the drop (release) pose                          → executive OPENS the gripper
-  retreat      straight up by retreat_height
+  retreat      straight up by retreat_height; with shake_off > 0, first a turn of the open hand about its
+               approach (the wrist roll, joint 6) by that angle, so an object that hangs on a finger after
+               the release falls into the tray instead of being carried back over the table
 
 With a test lift the plan also holds one branch off the chain, `set_down`: from the end of test_lift
 straight back down to the grasp pose, to put the object back where it was when something rose with it.
@@ -50,6 +52,8 @@ _STRETCH_MAX = 10.0
 MAX_JOINT_STEP_RAD = 0.5
 # A Cartesian line whose joint-space chain strays from the line is re-planned with twice the points.
 _MAX_CARTESIAN_STEPS = 40
+# The wrist roll: joint 6 turns the hand about its approach axis, through the end-effector point.
+WRIST_ROLL_JOINT = 5
 
 
 class PlanError(Exception):
@@ -308,6 +312,26 @@ def _checked(name: str, traj: Trajectory, q_before: np.ndarray, limits: Limits, 
     return PlannedSegment(name, traj, report, gripper_after)
 
 
+def _retreat(kin: Kinematics, q_drop: np.ndarray, drop_pose: Pose, limits: Limits, height: float,
+             shake_off_rad: float, cartesian_steps: int) -> Trajectory:
+    """Straight up from the drop by `height`, after turning the open hand by shake_off_rad about its approach.
+
+    Why the turn: in isolated twin trials (a can or a plate gripped, carried to the tray, released), about
+    1 in 70 objects stayed hanging on one open finger and fell on the table on the way back; in the
+    fifteenth session's benchmark that lost 5 of the learned tree's 100 piles. Turning the wrist by half a
+    turn shook off every such object in those trials. The turn goes towards joint 6's zero, so repeated
+    picks do not wind the continuous joint up."""
+    if shake_off_rad <= 0:
+        traj, _ = plan_cartesian(kin, q_drop, offset_vertical(drop_pose, height), limits, "retreat", cartesian_steps)
+        return traj
+    q_turned = np.array(q_drop, dtype=float)
+    q_turned[WRIST_ROLL_JOINT] -= math.copysign(shake_off_rad, q_drop[WRIST_ROLL_JOINT])
+    turn = plan_segment(q_drop, q_turned, limits, "retreat")
+    turned_pose = Pose.from_matrix(kin.fk(q_turned))
+    up, _ = plan_cartesian(kin, q_turned, offset_vertical(turned_pose, height), limits, "retreat", cartesian_steps)
+    return concatenate([turn, up], "retreat")
+
+
 def _ik_or_raise(kin: Kinematics, pose: Pose, q_seed: np.ndarray, segment: str, waypoint: str) -> np.ndarray:
     res = kin.ik(pose.matrix(), q_seed)
     if not res.ok:
@@ -328,6 +352,7 @@ def plan_pick(
     cartesian_steps: int = 1,
     symmetric: bool = True,
     probe_height: float = 0.0,
+    shake_off_rad: float = 0.0,
 ) -> PickPlan:
     """Plan to_pregrasp, approach, lift, transfer, retreat (see the module docstring); every segment
     validated against the end of the one before. With probe_height > 0 the lift's first probe_height is a
@@ -335,6 +360,7 @@ def plan_pick(
     With symmetric=True the grasp and the drop pose may
     be turned by π about their approach (same parallel-jaw grasp) to spare the wrist a half turn.
     cartesian_steps is the first number of IK points tried on each straight line (see plan_cartesian).
+    shake_off_rad > 0: the retreat starts with the open hand turned by this angle about its approach.
     Raises PlanError naming the segment and waypoint at fault."""
     q_current = np.asarray(q_current, dtype=float)
     if symmetric:
@@ -368,7 +394,6 @@ def plan_pick(
     segments.append(_checked("transfer", plan_segment(q_lift, q_drop, limits, "transfer"), q_lift, limits, kin,
                              gripper_after="open"))
 
-    traj, _ = plan_cartesian(kin, q_drop, offset_vertical(drop_pose, retreat_height), limits, "retreat",
-                             cartesian_steps)
-    segments.append(_checked("retreat", traj, q_drop, limits, kin))
+    segments.append(_checked("retreat", _retreat(kin, q_drop, drop_pose, limits, retreat_height, shake_off_rad,
+                                                 cartesian_steps), q_drop, limits, kin))
     return PickPlan(segments, grasp_pose, drop_pose, q_grasp, q_drop, branches)

@@ -53,7 +53,7 @@
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
             <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40"/>
-            <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" plan="{plan}"/>
+            <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" plan="{plan}"/>
           </Sequence>
         </RetryUntilSuccessful>
       </Sequence>
@@ -128,8 +128,9 @@
       <input_port name="pregrasp_height" type="float" default="0.1">pre-grasp distance above the grasp (m)</input_port>
       <input_port name="lift_height" type="float" default="0.15">lift after closing (m)</input_port>
       <input_port name="probe_height" type="float" default="0.0">test lift: the lift's first this-many metres as segment test_lift, with the branch set_down back to the grasp (for VerifyLiftedAlone); 0: none</input_port>
+      <input_port name="shake_off" type="float" default="0.0">after the release, turn the open hand by this many degrees about its approach (the wrist roll) before the retreat, so an object hanging on a finger falls into the tray; 0: straight up</input_port>
       <output_port name="plan" type="PickPlan">the validated segments</output_port>
-      <description>Plan the pick-and-place from the arm's current state: to_pregrasp, approach, lift (test_lift first, and the branch set_down, when probe_height &gt; 0), transfer to the drop zone, retreat, and back to the observe pose (to_observe); each a validated Ruckig trajectory.</description>
+      <description>Plan the pick-and-place from the arm's current state: to_pregrasp, approach, lift (test_lift first, and the branch set_down, when probe_height &gt; 0), transfer to the drop zone, retreat (first turning the open hand by shake_off about its approach, when shake_off &gt; 0), and back to the observe pose (to_observe); each a validated Ruckig trajectory.</description>
     </Action>
     <Action ID="PlanToObserve">
       <input_port name="clear_height" type="float" default="0.2">back out of the pile along the approach until the end effector is this high (m, base frame) before the joint move; 0: straight back</input_port>

@@ -56,8 +56,9 @@ class PlanPick(Node):
     ID = "PlanPick"
     DESCRIPTION = (
         "Plan the pick-and-place from the arm's current state: to_pregrasp, approach, lift (test_lift first, and "
-        "the branch set_down, when probe_height > 0), transfer to the drop zone, retreat, and back to the observe "
-        "pose (to_observe); each a validated Ruckig trajectory."
+        "the branch set_down, when probe_height > 0), transfer to the drop zone, retreat (first turning the open hand "
+        "by shake_off about its approach, when shake_off > 0), and back to the observe pose (to_observe); each a "
+        "validated Ruckig trajectory."
     )
     PORTS = (
         InputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
@@ -67,15 +68,23 @@ class PlanPick(Node):
         InputPort("probe_height", float, default=0.0,
                   description="test lift: the lift's first this-many metres as segment test_lift, with the branch "
                               "set_down back to the grasp (for VerifyLiftedAlone); 0: none"),
+        InputPort("shake_off", float, default=0.0,
+                  description="after the release, turn the open hand by this many degrees about its approach (the "
+                              "wrist roll) before the retreat, so an object hanging on a finger falls into the "
+                              "tray; 0: straight up"),
         OutputPort("plan", PickPlan, description="the validated segments"),
     )
 
     @classmethod
     def check_ports(cls, values: dict, children: int) -> list[str]:
+        problems = []
         probe = values.get("probe_height", 0.0)
         if isinstance(probe, float) and not 0.0 <= probe <= 0.05:
-            return [f"port 'probe_height': expected metres in [0, 0.05], got {probe}"]
-        return []
+            problems.append(f"port 'probe_height': expected metres in [0, 0.05], got {probe}")
+        shake = values.get("shake_off", 0.0)
+        if isinstance(shake, float) and not 0.0 <= shake <= 360.0:
+            problems.append(f"port 'shake_off': expected degrees in [0, 360], got {shake}")
+        return problems
 
     def update(self) -> Status:
         ctx = self.context
@@ -91,6 +100,7 @@ class PlanPick(Node):
                 pregrasp_height=self.get_input("pregrasp_height"),
                 lift_height=self.get_input("lift_height"),
                 probe_height=self.get_input("probe_height"),
+                shake_off_rad=float(np.deg2rad(self.get_input("shake_off"))),
             )
             last = plan.segments[-1].trajectory.positions[-1]
             plan.segments.append(observe_segment(ctx, last, "to_observe"))
