@@ -140,6 +140,33 @@ def test_a_test_lift_splits_the_lift_and_the_set_down_leads_back_to_the_grasp(ki
         plain["set_down"]
 
 
+def test_shake_off_turns_the_open_hand_at_the_drop_then_retreats_straight_up(kin, limits):
+    rng = np.random.default_rng(11)
+    for i in range(3):
+        grasp = _pile_grasp(i, rng)
+        plain = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits)
+        plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, shake_off_rad=math.pi)
+        assert plan.names == plain.names  # no new segment: the turn is the retreat's start
+        retreat = plan["retreat"].trajectory
+        q_drop = plan.q_drop
+        np.testing.assert_allclose(retreat.positions[0], q_drop, atol=1e-12)
+        assert validate(retreat, q_drop, limits, kin).ok
+        # Half-way through, only the wrist roll has moved, by π towards joint 6's zero, and the hand is
+        # still at the drop with its approach straight down.
+        roll = q_drop[5] - math.copysign(math.pi, q_drop[5])
+        turned = int(np.argmin(np.abs(retreat.positions[:, 5] - roll)))
+        assert abs(retreat.positions[turned, 5] - roll) < 1e-9
+        np.testing.assert_allclose(retreat.positions[: turned + 1, :5], np.tile(q_drop[:5], (turned + 1, 1)), atol=1e-9)
+        t = kin.fk(retreat.positions[turned])
+        np.testing.assert_allclose(t[:3, 3], DROP.position, atol=1e-3)
+        np.testing.assert_allclose(t[:3, 2], [0, 0, -1], atol=1e-3)
+        # Then straight up, by the same 10 cm as without the turn, fingers still square to the drop pose's.
+        end, plain_end = kin.fk(retreat.positions[-1]), kin.fk(plain["retreat"].trajectory.positions[-1])
+        np.testing.assert_allclose(end[:3, 3], plain_end[:3, 3], atol=1e-3)
+        np.testing.assert_allclose(end[:3, 0], -plain_end[:3, 0], atol=1e-3)
+        assert retreat.duration > plain["retreat"].trajectory.duration + 2.0  # half a turn at ≤ 0.84 rad/s
+
+
 def test_approach_and_lift_follow_straight_lines(kin, limits):
     grasp = top_down_grasp([0.08, -0.55, 0.04], math.radians(35))
     plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits)

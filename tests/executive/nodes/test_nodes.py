@@ -268,6 +268,22 @@ def test_plan_then_execute_runs_until_the_arm_arrives_and_rejects_a_stale_plan()
     assert len(ctx.backend.arm.executed) == executed
 
 
+def test_plan_pick_shake_off_turns_the_wrist_in_the_retreat_and_checks_its_range():
+    from robot.grasp_pose import top_down_grasp
+
+    pose = top_down_grasp((0.05, -0.5, 0.03), 0.3)
+    rolls = {}
+    for shake in (0.0, 180.0):
+        ctx = context()
+        node, bb = _node(PlanPick, {"grasp_pose": "{pose}", "plan": "{plan}", "shake_off": f"{shake:g}"}, ctx, pose=pose)
+        assert _tick(node) == Status.SUCCESS, node.feedback_message
+        retreat = bb.root.get("plan")["retreat"].trajectory.positions
+        rolls[shake] = float(np.max(np.abs(retreat[:, 5] - retreat[0, 5])))
+    assert rolls[0.0] < 0.2 and abs(rolls[180.0] - np.pi) < 0.2  # the straight line up turns the wrist a little
+    assert PlanPick.check_ports({"shake_off": 180.0}, 0) == []
+    assert PlanPick.check_ports({"shake_off": -90.0}, 0) == ["port 'shake_off': expected degrees in [0, 360], got -90.0"]
+
+
 def test_halting_a_running_execution_stops_the_arm():
     from robot.grasp_pose import top_down_grasp
 
