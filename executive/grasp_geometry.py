@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from executive.depth_points import points_in_base
-from executive.top_face import top_face
+from executive.top_face import top_face, top_face_mask
 from perception.types import GraspRect
 from robot.grasp_pose import leaning_grasp, top_down_grasp
 from robot.gripper_geometry import KG2, GripperGeometry
@@ -52,6 +52,7 @@ LEAN_LINE_RMS_M = 0.0015  # a half of the profile that a line fits this well is 
 LEAN_FACE_M = 0.005  # in the leaning hand's frame, depth points this close to the top's height are the face
 LEAN_BEND_DEG = 10.0  # two flat halves sloping this differently are a curved surface (a can's: ≈ 20-30°) ...
 LEAN_EDGE_DEG = 45.0  # ... or, this differently, an edge between two faces (a box's: ≈ 90°)
+MAX_SHIFT_M = 0.04  # a centre moved further along the pads is grasped too far off its middle to hang steady
 BODY_CLEARANCE_M = 0.005  # the palm and the wrist stop at least this far above whatever stands under them
 BODY_SIDE_MARGIN_M = 0.005  # their footprint, this much larger all round (the approach line's tolerance)
 
@@ -69,6 +70,7 @@ class GraspPose3D:
     widened: bool = False  # it fits only with a wider opening than the rectangle's
     turned_deg: float | None = None  # it fits only with the closing axis turned by this much (see turns_deg)
     lean_deg: float | None = None  # a leaning grasp: the closing axis raised by this much (see lean_max_deg)
+    shifted_m: float = 0.0  # it fits only with the centre moved this far along the pads (see shifts_m)
 
 
 def lean_patch(frame: RGBDFrame, rect: GraspRect, depth: float) -> np.ndarray:
@@ -145,6 +147,7 @@ def grasp_pose_from_rect(
     widen_m: float = 0.0,
     turns_deg: tuple[float, ...] = (),
     lean_max_deg: float = 0.0,
+    shifts_m: tuple[float, ...] = (),
 ) -> GraspPose3D:
     """The top-down grasp pose for a rectangle, or ok=False with the reason it does not fit.
 
@@ -169,7 +172,12 @@ def grasp_pose_from_rect(
     lean_max_deg: where the surface at the centre is flat and leans along a closing axis (the rectangle's or
     a turned one) by LEAN_MIN_DEG up to this many degrees, that axis gets a leaning grasp instead: the
     approach down the surface's normal, the closing axis raised by the lean, at the narrowest opening whose
-    pads clear everything in that tilted frame. 0: off."""
+    pads clear everything in that tilted frame. 0: off.
+
+    shifts_m: when nothing above fits, the centre moved along the pads (across the closing axis) by these
+    distances, each way, staying on the top face under the centre (executive.top_face), and everything
+    above searched again there. Where one spot of an object is hemmed in (a lying mug's handle under a
+    pad, the corner of a neighbour) the pads can often close a little further along it."""
     k = frame.intrinsics
     if not (0 <= rect.cx < k.width and 0 <= rect.cy < k.height):
         return GraspPose3D(False, f"rectangle centre ({rect.cx:.0f}, {rect.cy:.0f}) is outside the image")
@@ -211,8 +219,42 @@ def grasp_pose_from_rect(
         first = _fit(top, axis, opening, *band, gripper, shallow, body_floor=body)
         if not first.ok and widen_m > 0:
             first = _widened(top, axis, opening, band, gripper, shallow, widen_m, first, body)
-    if first.ok or not turns_deg:
+    if first.ok:
         return first
+    if turns_deg:
+        first = _turned(rect, frame, top, axis, patch, first, rel, cloud, near_rel, near_z, gripper, shallow, turns_deg,
+                        lean_max_deg)
+    if first.ok or not shifts_m:
+        return first
+    return _shifted(rect, frame, top, axis, first, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg, shifts_m)
+
+
+def _shifted(rect, frame, top, axis, first: GraspPose3D, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg,
+             shifts_m) -> GraspPose3D:
+    """grasp_pose_from_rect at centres moved along the pads by shifts_m either way (see there), on the top face."""
+    face = top_face_mask(frame, rect.cx, rect.cy)
+    if face is None:
+        return first
+    h, w = face.shape
+    side = np.array([-axis[1], axis[0], 0.0])
+    t = frame.T_base_camera
+    for d in shifts_m:
+        for sign in (1.0, -1.0):
+            u, v = frame.intrinsics.project(t[:3, :3].T @ (top + sign * d * side - t[:3, 3]))
+            ui, vi = int(round(u)), int(round(v))
+            if not (0 <= ui < w and 0 <= vi < h and face[vi, ui]):
+                continue  # off the object's top face
+            moved = replace(rect, cx=float(u), cy=float(v))
+            fit = grasp_pose_from_rect(moved, frame, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg)
+            if fit.ok:
+                return replace(fit, reason=f"centre moved {d * 1000:.0f} mm along the pads, {fit.reason} "
+                                           f"({first.reason})", shifted_m=float(d))
+    return first
+
+
+def _turned(rect, frame, top, axis, patch, first: GraspPose3D, rel, cloud, near_rel, near_z, gripper, shallow,
+            turns_deg, lean_max_deg) -> GraspPose3D:
+    """The closing axes turned by turns_deg about the centre (see grasp_pose_from_rect)."""
     face = top_face(frame, rect.cx, rect.cy)
     askew: list[str] = []
     for turn in turns_deg:

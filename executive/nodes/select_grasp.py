@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from py_trees.common import Status
 
 from executive.bt import InoutPort, InputPort, Node, OutputPort
-from executive.grasp_geometry import MAX_LEAN_DEG, grasp_pose_from_rect
+from executive.grasp_geometry import MAX_LEAN_DEG, MAX_SHIFT_M, grasp_pose_from_rect
 from executive.nodes.attempts import remember, tried_on
 from executive.nodes.verify import box_iou
 from perception.reasoning import select_grasp
@@ -120,7 +120,8 @@ class ComputeGraspPose(Node):
         "still does not fit, closing axes turned by those angles about its centre are searched, each at the "
         "narrowest opening the depth image allows, skipping those askew to an elongated top face (the object would "
         "turn in the hand); with lean, a surface leaning along the closing axis is approached "
-        "down its normal. FAILURE when no grasp fits."
+        "down its normal; with shifts, when nothing fits at the centre, the same search with the centre moved along "
+        "the pads by those distances, on the same top face. FAILURE when no grasp fits."
     )
     PORTS = (
         InputPort("grasp", GraspRect, description="the chosen rectangle"),
@@ -152,6 +153,13 @@ class ComputeGraspPose(Node):
             description="where the surface at the centre is flat and leans 20° or more along the closing axis, "
             "come down its normal with the closing axis raised, up to this many degrees; 0: always straight down",
         ),
+        InputPort(
+            "shifts",
+            "list[float]",
+            default="",
+            description="when nothing fits at the centre, move it along the pads by these distances either way (m, "
+            "in [0, 0.04]), staying on the top face, and search again",
+        ),
         OutputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
         OutputPort("opening", float, description="finger opening for the approach (m)", default="{opening}"),
     )
@@ -168,6 +176,9 @@ class ComputeGraspPose(Node):
         lean = values.get("lean", 0.0)
         if isinstance(lean, float) and not 0.0 <= lean <= MAX_LEAN_DEG:
             problems.append(f"port 'lean': expected degrees in [0, {MAX_LEAN_DEG:g}], got {lean}")
+        shifts = values.get("shifts", [])
+        if isinstance(shifts, list) and any(not 0.0 < d <= MAX_SHIFT_M for d in shifts):
+            problems.append(f"port 'shifts': expected metres in (0, {MAX_SHIFT_M:g}], got {shifts}")
         return problems
 
     def _rests_on_something(self) -> bool:
@@ -186,6 +197,7 @@ class ComputeGraspPose(Node):
             widen_m=self.get_input("widen"),
             turns_deg=tuple(self.get_input("turns")),
             lean_max_deg=self.get_input("lean"),
+            shifts_m=tuple(self.get_input("shifts")),
         )
         if not g.ok:
             self.feedback_message = g.reason
@@ -201,6 +213,7 @@ class ComputeGraspPose(Node):
             turned=g.turned_deg is not None,
             turned_deg=g.turned_deg,
             lean_deg=g.lean_deg,
+            shifted_m=g.shifted_m,
             opening_m=g.opening_m,
             node=self.name,
         )

@@ -275,13 +275,16 @@ def test_plan_pick_shake_off_turns_the_wrist_in_the_retreat_and_checks_its_range
     rolls = {}
     for shake in (0.0, 180.0):
         ctx = context()
-        node, bb = _node(PlanPick, {"grasp_pose": "{pose}", "plan": "{plan}", "shake_off": f"{shake:g}"}, ctx, pose=pose)
+        ports = {"grasp_pose": "{pose}", "plan": "{plan}", "shake_off": f"{shake:g}"}
+        node, bb = _node(PlanPick, ports, ctx, pose=pose)
         assert _tick(node) == Status.SUCCESS, node.feedback_message
         retreat = bb.root.get("plan")["retreat"].trajectory.positions
         rolls[shake] = float(np.max(np.abs(retreat[:, 5] - retreat[0, 5])))
     assert rolls[0.0] < 0.2 and abs(rolls[180.0] - np.pi) < 0.2  # the straight line up turns the wrist a little
     assert PlanPick.check_ports({"shake_off": 180.0}, 0) == []
-    assert PlanPick.check_ports({"shake_off": -90.0}, 0) == ["port 'shake_off': expected degrees in [0, 360], got -90.0"]
+    assert PlanPick.check_ports({"shake_off": -90.0}, 0) == [
+        "port 'shake_off': expected degrees in [0, 360], got -90.0"
+    ]
 
 
 def test_halting_a_running_execution_stops_the_arm():
