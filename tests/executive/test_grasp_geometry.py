@@ -151,3 +151,30 @@ def test_a_neighbour_too_tall_for_the_palm_refuses_the_axis_and_a_turned_one_run
     assert not g.ok and "palm" in g.reason, g.reason
     turned = grasp_pose_from_rect(_rect(_BOX, 0.06), frame, turns_deg=(0.0, 90.0))
     assert turned.ok and turned.turned_deg == 90.0, turned.reason
+
+
+_LONG_BOX = (0.10, -0.50, 0.02, 0.05, 0.04)  # 40 × 100 mm, 40 mm high, long along base y
+_TURNS = (0.0, 90.0, 30.0, -30.0, 60.0, -60.0)
+
+
+def test_a_neighbour_beside_the_middle_is_passed_by_moving_the_centre_along_the_pads():
+    # A post taller than the box stands where the +x pad would come down at the box's middle. Turning does not
+    # help (askew to the elongated face, or 100 mm across): only a centre further along the box does.
+    post = (0.135, -0.50, 0.008, 0.006, 0.06)
+    frame = frame_with_boxes([_LONG_BOX, post])
+    rect = _rect(_LONG_BOX, 0.06)
+    stuck = grasp_pose_from_rect(rect, frame, turns_deg=_TURNS)
+    assert not stuck.ok and "fingers would land on something 0.058 m high" in stuck.reason, stuck.reason
+    moved = grasp_pose_from_rect(rect, frame, turns_deg=_TURNS, shifts_m=(0.01, 0.02))
+    assert moved.ok and moved.shifted_m == 0.02, moved.reason  # 10 mm still puts a pad on the post
+    assert moved.reason.startswith("centre moved 20 mm along the pads")
+    assert abs(moved.center[0] - 0.10) < 0.003 and abs(abs(moved.center[1] + 0.50) - 0.02) < 0.003
+    assert 0.04 - 0.02 - 0.001 <= moved.center[2] <= 0.04 - 0.015 + 0.012  # pads at least 15 mm down its sides
+
+
+def test_a_centre_moved_off_the_top_face_is_not_tried():
+    # The same post beside a box only 24 mm long: 10 or 20 mm along it leaves its top face, so nothing fits.
+    short = (0.10, -0.50, 0.02, 0.012, 0.04)
+    post = (0.135, -0.50, 0.008, 0.006, 0.06)
+    g = grasp_pose_from_rect(_rect(short, 0.06), frame_with_boxes([short, post]), shifts_m=(0.01, 0.02))
+    assert not g.ok and g.shifted_m == 0.0 and "fingers would land on something 0.058 m high" in g.reason, g.reason

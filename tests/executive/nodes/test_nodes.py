@@ -711,3 +711,7 @@ def test_compute_grasp_pose_rejects_a_negative_or_huge_widening():
         "port 'turns': expected angles in [-90, 90] degrees, got [90.0, 120.0]"
     ]
     assert ComputeGraspPose.check_ports({"turns": [-90.0, 45.0]}, 0) == []
+    assert ComputeGraspPose.check_ports({"shifts": [0.01, 0.02]}, 0) == []
+    assert ComputeGraspPose.check_ports({"shifts": [0.0, 0.05]}, 0) == [
+        "port 'shifts': expected metres in (0, 0.04], got [0.0, 0.05]"
+    ]
