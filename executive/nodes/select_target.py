@@ -61,7 +61,9 @@ class SelectTarget(_SelectBase):
         "than rise higher in the depth image counts as covered too. Skips objects tried on this frame, and "
         "objects set back after a test lift (a detection whose box overlaps a set_back box by IoU > 0.5); the "
         "detection under the centre of what rose at that test lift counts as resting on the set-back object, "
-        "whatever the network says of the pair."
+        "whatever the network says of the pair. With deadlock=highest, when every object counts as covered (the "
+        "relations contradict each other: some object of a real pile has nothing on it), the highest object not "
+        "tried or set back is taken, for trees whose picks start with a test lift."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections and adjacency probabilities"),
@@ -77,6 +79,13 @@ class SelectTarget(_SelectBase):
             float,
             default=0.0,
             description="covered also when an overlapping detection's top is this much higher (m, depth; 0: off)",
+        ),
+        InputPort(
+            "deadlock",
+            str,
+            default="fail",
+            description="fail | highest: when every object counts as covered, FAILURE, or the highest object "
+            "(needs prefer=height; for trees with a test lift, which sets it back if anything rises with it)",
         ),
         *TARGET_PORTS,
         OutputPort("decision", "any", description="candidates, scores and reasons", default="{target_decision}"),
@@ -96,33 +105,53 @@ class SelectTarget(_SelectBase):
             problems.append(f"port 'rule': expected power or uncovered, got '{rule}'")
         if isinstance(prefer, str) and prefer not in ("score", "height"):
             problems.append(f"port 'prefer': expected score or height, got '{prefer}'")
+        deadlock = values.get("deadlock", "fail")
+        if isinstance(deadlock, str) and deadlock not in ("fail", "highest"):
+            problems.append(f"port 'deadlock': expected fail or highest, got '{deadlock}'")
+        if deadlock == "highest" and isinstance(prefer, str) and prefer != "height":
+            problems.append("port 'deadlock': highest needs prefer=\"height\" (the tops come from the depth image)")
         return problems
 
     def update(self) -> Status:
         graph, frame = self.get_input("graph"), self.get_input("frame")
         set_back = self._set_back(graph)
         tried = self._tried(frame)
-        choice = select_secure_target(
-            graph.detections,
-            graph.adjacency,
-            edge_threshold=self.get_input("edge_threshold"),
-            cover_threshold=self.get_input("cover_threshold"),
-            rule=self.get_input("rule"),
-            exclude=tuple(sorted(set(tried) | set(set_back))),
-            heights=object_heights(frame, graph) if self.get_input("prefer") == "height" else None,
-            rise_m=self.get_input("rise"),
-            rests_on=risers(graph, self._set_back_value()),
-        )
+        heights = object_heights(frame, graph) if self.get_input("prefer") == "height" else None
+        excluded = tuple(sorted(set(tried) | set(set_back)))
+
+        def choose(exclude: tuple[int, ...]):
+            return select_secure_target(
+                graph.detections,
+                graph.adjacency,
+                edge_threshold=self.get_input("edge_threshold"),
+                cover_threshold=self.get_input("cover_threshold"),
+                rule=self.get_input("rule"),
+                exclude=exclude,
+                heights=heights,
+                rise_m=self.get_input("rise"),
+                rests_on=risers(graph, self._set_back_value()),
+            )
+
+        choice = choose(excluded)
         reasons = {str(k): v for k, v in choice.reasons.items()}
         for i in set_back:
             if i not in tried:
                 reasons[str(i)] = SET_BACK_REASON
+        target, candidates = choice.target, choice.candidates
+        if target is None and self.get_input("deadlock") == "highest" and heights is not None:
+            left = [i for i in range(len(graph.detections)) if i not in excluded]
+            # Only a contradiction, not objects that were uncovered but tried or set back: those wait.
+            if left and not choose(()).candidates:
+                target = max(left, key=lambda i: (heights[i], -i))
+                candidates = [target]
+                reasons[str(target)] += (f"; every object counts as covered (the relations contradict each other): "
+                                         f"the highest, top at z={heights[target]:.3f} m, with the test lift")
         decision = {
-            "candidates": choice.candidates,
+            "candidates": candidates,
             "scores": {str(k): v for k, v in choice.scores.items()},
             "reasons": reasons,
         }
-        return self._finish(frame, graph, choice.target, decision)
+        return self._finish(frame, graph, target, decision)
 
 
 def set_back_detections(graph: StackGraph, set_back, iou: float = 0.5) -> list[int]:

@@ -23,6 +23,7 @@ from executive.nodes import (
     VerifyLiftedAlone,
     VerifyRemoved,
 )
+from executive.nodes.attempts import remember
 from executive.nodes.select_target import risers
 from executive.nodes.verify import box_iou, set_back_entry
 from perception.types import Detection, GraspRect, StackGraph
@@ -94,6 +95,38 @@ def test_select_target_prefer_height_takes_the_highest_uncovered_object():
         assert decisions[0]["candidates"] == ([2, 0] if prefer == "score" else [0, 2])  # 1 is never a candidate
     assert picks == {"score": 2, "height": 0}
     assert "top at z=0.040 m" in decisions[0]["reasons"]["0"]
+
+
+def test_select_target_deadlock_highest_breaks_only_a_contradiction():
+    # Three separate boxes (tops 4, 9, 3 cm), each "covered" by the next: no real pile is like that.
+    boxes = [(0.0, -0.50, 0.02, 0.02, 0.04), (-0.10, -0.45, 0.02, 0.02, 0.09), (0.10, -0.45, 0.02, 0.02, 0.03)]
+    dets = [Detection(pixel_box(*b), "box", 0.9, k) for k, b in enumerate(boxes)]
+    cycle = StackGraph(dets, np.array([[0, 0.9, 0], [0, 0, 0.9], [0.9, 0, 0]]))
+    attrs = {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "rule": "uncovered", "prefer": "height"}
+    frame = frame_with_boxes(boxes)
+    decisions: list[dict] = []
+
+    def select(graph, deadlock, **entries):
+        ctx = context()
+        ctx.events.subscribe(lambda e, d: decisions.append(d) if e == "decision" else None)
+        node, bb = _node(SelectTarget, {**attrs, "deadlock": deadlock}, ctx, graph=graph, frame=frame, **entries)
+        return _tick(node), bb.root.get("target", None)
+
+    assert select(cycle, "fail")[0] == Status.FAILURE
+    assert select(cycle, "highest") == (Status.SUCCESS, 1)  # the highest top, 9 cm
+    assert "every object counts as covered" in decisions[-1]["reasons"]["1"]
+    tried = remember(None, frame.stamp, 1)
+    assert select(cycle, "highest", tried_targets=tried) == (Status.SUCCESS, 0)  # then the next highest
+    # Object 2 is uncovered but already tried: that is no contradiction, so nothing else is taken.
+    chain = StackGraph(dets, np.array([[0, 0.9, 0], [0, 0, 0], [0.9, 0, 0]]))
+    assert select(chain, "highest", tried_targets=remember(None, frame.stamp, 2))[0] == Status.FAILURE
+    assert SelectTarget.check_ports({"prefer": "height", "deadlock": "highest"}, 0) == []
+    assert SelectTarget.check_ports({"prefer": "score", "deadlock": "highest"}, 0) == [
+        "port 'deadlock': highest needs prefer=\"height\" (the tops come from the depth image)"
+    ]
+    assert SelectTarget.check_ports({"prefer": "height", "deadlock": "any"}, 0) == [
+        "port 'deadlock': expected fail or highest, got 'any'"
+    ]
 
 
 def test_select_target_rise_needs_the_depth_heights_and_metres():
