@@ -65,7 +65,7 @@
   <BehaviorTree ID="PlanSecurePick">
     <RetryUntilSuccessful name="NextTarget" num_attempts="6">
       <Sequence>
-        <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35" prefer="height" rise="0.02"/>
+        <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35" prefer="height" rise="0.02" deadlock="highest"/>
         <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
