@@ -123,14 +123,16 @@ def objects_left(records: list[dict]) -> dict[str, int]:
 
 
 def grasp_kind(pick: dict) -> str | None:
-    """leaning (the hand came down the normal of a leaning surface), turned (the closing axis was turned
-    from the rectangle's to fit), widened (the rectangle was opened wider to fit), shallow (the target
-    rests on something, so the pads closed high), as_detected (none of these), or None for a pick whose
-    grasp was not recorded."""
+    """leaning (the hand came down the normal of a leaning surface), shifted (the centre was moved along
+    the pads to fit), turned (the closing axis was turned from the rectangle's to fit), widened (the
+    rectangle was opened wider to fit), shallow (the target rests on something, so the pads closed high),
+    as_detected (none of these), or None for a pick whose grasp was not recorded."""
     if "widened" not in pick:
         return None
     if pick.get("lean_deg") is not None:
         return "leaning"
+    if pick.get("shifted_m"):
+        return "shifted"
     if pick.get("turned"):
         return "turned"
     return "widened" if pick["widened"] else "shallow" if pick.get("shallow") else "as_detected"

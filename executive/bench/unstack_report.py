@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 # how a pick's grasp was made (bench.unstack.grasp_kind)
-GRASP_KINDS = ("leaning", "turned", "widened", "shallow", "as_detected")
+GRASP_KINDS = ("leaning", "shifted", "turned", "widened", "shallow", "as_detected")
 TARGET_KINDS = ("covered", "free")  # whether something rested on the picked object (bench.unstack.insecure_by_target)
 
 
@@ -33,8 +33,8 @@ def markdown_table(result: dict) -> str:
         result,
         "insecure_by_grasp",
         GRASP_KINDS,
-        "Insecure picks by the kind of grasp (leaning: the hand came down the normal of a leaning surface; turned: "
-        "the closing axis turned from the rectangle's to fit; widened: "
+        "Insecure picks by the kind of grasp (leaning: the hand came down the normal of a leaning surface; shifted: "
+        "the centre moved along the pads to fit; turned: the closing axis turned from the rectangle's to fit; widened: "
         "the rectangle opened wider to fit; shallow: the target rests on something, so the pads closed high; as "
         "detected: none of these):",
     )

@@ -93,6 +93,7 @@ def test_insecure_picks_are_counted_by_the_kind_of_grasp():
     picks = [
         {"insecure": True, "widened": False, "turned": True, "shallow": True},  # turned wins over the rest
         {"insecure": False, "widened": False, "turned": True, "lean_deg": 31.0},  # but leaning over turned
+        {"insecure": True, "widened": False, "turned": True, "shifted_m": 0.02},  # and a moved centre over turned
         {"insecure": True, "widened": True, "shallow": False},
         {"insecure": False, "widened": True, "shallow": True},  # widened wins over shallow
         {"insecure": True, "widened": False, "shallow": True},
@@ -100,13 +101,15 @@ def test_insecure_picks_are_counted_by_the_kind_of_grasp():
         {"insecure": True, "disturbed": {}},  # a pick whose grasp was not recorded counts nowhere
     ]
     counts = insecure_by_grasp(picks)
-    assert counts == {"leaning": [0, 1], "turned": [1, 1], "widened": [1, 2], "shallow": [1, 1], "as_detected": [0, 1]}
-    a = {"episodes": 1, "cleared_rate": 1.0, "removed": 4, "objects": 4, "insecure_picks": 3, "picks": 5,
-         "insecure_pick_rate": 0.6, "insecure_picks_on_piles_with_secure_order": 3,
+    assert counts == {"leaning": [0, 1], "shifted": [1, 1], "turned": [1, 1], "widened": [1, 2], "shallow": [1, 1],
+                      "as_detected": [0, 1]}
+    a = {"episodes": 1, "cleared_rate": 1.0, "removed": 4, "objects": 4, "insecure_picks": 4, "picks": 6,
+         "insecure_pick_rate": 0.67, "insecure_picks_on_piles_with_secure_order": 3,
          "piles_without_secure_order": 0, "failed_grasps": 0, "failed_grasp_rate": 0.0, "retries": 0,
          "ticks": 10, "sim_s_per_object": 1.0, "wall_s_per_object": 1.0, "insecure_by_grasp": counts}
-    assert "| `unstack.xml` | 0/1 (0.0%) | 1/1 (100.0%) | 1/2 (50.0%) | 1/1 (100.0%) | 0/1 (0.0%) |" in markdown_table(
-        {"trees": {"trees/unstack.xml": a}})
+    assert ("| `unstack.xml` | 0/1 (0.0%) | 1/1 (100.0%) | 1/1 (100.0%) | 1/2 (50.0%) | 1/1 (100.0%) | 0/1 (0.0%) |"
+            in markdown_table(
+        {"trees": {"trees/unstack.xml": a}}))
 
 
 def test_insecure_picks_are_counted_by_whether_something_rested_on_the_picked_object():
@@ -144,6 +147,7 @@ def test_failed_grasps_are_counted_by_kind_over_the_picks_that_were_checked():
     ]
     assert failed_by_grasp(picks) == {
         "leaning": [0, 0],
+        "shifted": [0, 0],
         "turned": [1, 2],
         "widened": [0, 1],
         "shallow": [0, 0],
