@@ -24,7 +24,7 @@ def run_twin_episode(
     gui: bool = False,
     log_path: str | Path | None = None,
     write_log: bool = True,
-    max_ticks: int = 6000,
+    max_ticks: int = 8000,
     tick_hz: float = 20.0,
     realtime: bool = False,
     split: str = "iw-test",
