@@ -52,7 +52,7 @@ LEAN_LINE_RMS_M = 0.0015  # a half of the profile that a line fits this well is 
 LEAN_FACE_M = 0.005  # in the leaning hand's frame, depth points this close to the top's height are the face
 LEAN_BEND_DEG = 10.0  # two flat halves sloping this differently are a curved surface (a can's: ≈ 20-30°) ...
 LEAN_EDGE_DEG = 45.0  # ... or, this differently, an edge between two faces (a box's: ≈ 90°)
-MAX_SHIFT_M = 0.04  # a centre moved further along the pads is grasped too far off its middle to hang steady
+MAX_SHIFT_M = 0.04  # the most a tree may move a centre along the pads: further is another spot than the rectangle's
 BODY_CLEARANCE_M = 0.005  # the palm and the wrist stop at least this far above whatever stands under them
 BODY_SIDE_MARGIN_M = 0.005  # their footprint, this much larger all round (the approach line's tolerance)
 
@@ -245,7 +245,8 @@ def _shifted(rect, frame, top, axis, first: GraspPose3D, cloud, gripper, shallow
             if not (0 <= ui < w and 0 <= vi < h and face[vi, ui]):
                 continue  # off the object's top face
             moved = replace(rect, cx=float(u), cy=float(v))
-            fit = grasp_pose_from_rect(moved, frame, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg)
+            fit = grasp_pose_from_rect(moved, frame, cloud=cloud, gripper=gripper, shallow=shallow, widen_m=widen_m,
+                                       turns_deg=turns_deg, lean_max_deg=lean_max_deg)
             if fit.ok:
                 return replace(fit, reason=f"centre moved {d * 1000:.0f} mm along the pads, {fit.reason} "
                                            f"({first.reason})", shifted_m=float(d))
