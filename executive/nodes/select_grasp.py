@@ -158,7 +158,7 @@ class ComputeGraspPose(Node):
             "list[float]",
             default="",
             description="when nothing fits at the centre, move it along the pads by these distances either way (m, "
-            "in [0, 0.04]), staying on the top face, and search again",
+            "in (0, 0.04]), staying on the top face, and search again",
         ),
         OutputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
         OutputPort("opening", float, description="finger opening for the approach (m)", default="{opening}"),
