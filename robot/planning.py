@@ -318,9 +318,9 @@ def _retreat(kin: Kinematics, q_drop: np.ndarray, drop_pose: Pose, limits: Limit
 
     Why the turn: in isolated twin trials (a can or a plate gripped, carried to the tray, released), 3 of
     200 objects stayed hanging on one open finger (PyBullet clamps them between two contacts of opposite
-    normals) and would fall on the table on the way back; in the fifteenth session's benchmark that lost 5
-    of the learned tree's 100 piles. Half a turn of the wrist shook off all 5 such objects of those and two
-    shorter trial runs (a quarter turn 2 of 3, an eighth none). The turn goes towards joint 6's zero, so
+    normals) and would fall on the table on the way back; in the fifteenth session's benchmark that lost 4
+    of the learned tree's 100 piles. Half a turn of the wrist shook off those 3 and the one of each of two
+    shorter trial runs (a quarter turn 2 of the 3, an eighth none). The turn goes towards joint 6's zero, so
     repeated picks do not wind the continuous joint up."""
     if shake_off_rad <= 0:
         traj, _ = plan_cartesian(kin, q_drop, offset_vertical(drop_pose, height), limits, "retreat", cartesian_steps)
