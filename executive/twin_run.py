@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from executive.commands.options import DEFAULT_MAX_TICKS
 from executive.context import RunContext, RunSettings, SetupError
 from executive.errors import UsageError
 from executive.run import RunRecorder, RunSummary, load_and_setup, tick_loop
@@ -24,7 +25,7 @@ def run_twin_episode(
     gui: bool = False,
     log_path: str | Path | None = None,
     write_log: bool = True,
-    max_ticks: int = 8000,
+    max_ticks: int = DEFAULT_MAX_TICKS,
     tick_hz: float = 20.0,
     realtime: bool = False,
     split: str = "iw-test",

@@ -20,7 +20,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from executive.bench.unstack_report import GRASP_KINDS, TARGET_KINDS, piles_without
-from executive.commands.options import parse_range, positive, writable_dir
+from executive.commands.options import DEFAULT_MAX_TICKS, parse_range, positive, writable_dir
 from executive.errors import UsageError
 
 DEFAULT_SEED = 3_000_000
@@ -33,7 +33,7 @@ def register(subparsers) -> None:
     p.add_argument("--trees", nargs="+", required=True, help="tree files to compare")
     p.add_argument("--objects", default="3:6", help="objects per pile, MIN:MAX")
     p.add_argument("--workers", type=int, default=1)
-    p.add_argument("--max-ticks", type=int, default=8000)
+    p.add_argument("--max-ticks", type=int, default=DEFAULT_MAX_TICKS)
     p.add_argument("--json", action="store_true")
     p.add_argument("--out", default=None, help="directory for episodes.jsonl, results.md, plots and MCAP logs")
     p.set_defaults(func=run)

@@ -7,6 +7,10 @@ from pathlib import Path
 
 from executive.errors import UsageError
 
+# An episode stops after this many ticks (20 Hz: 400 s of sim time); `executive run` and `bench unstack` default
+# to it. A 6-object benchmark pile with retries and the release's shake-off took up to 6,080.
+DEFAULT_MAX_TICKS = 8000
+
 
 def parse_range(text: str, option: str) -> tuple[int, int]:
     """'3:6' → (3, 6); a single number N → (N, N)."""

@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from executive.commands.options import parse_range
+from executive.commands.options import DEFAULT_MAX_TICKS, parse_range
 from executive.errors import UsageError
 
 DEFAULT_TREE = Path(__file__).resolve().parents[2] / "trees" / "unstack.xml"
@@ -34,8 +34,7 @@ def register(subparsers) -> None:
     p.add_argument("--gui", action="store_true", help="show the PyBullet GUI")
     p.add_argument("--log", default=None, help="MCAP log file (default runs/<timestamp>.mcap)")
     p.add_argument("--no-log", action="store_true", help="do not write a log")
-    p.add_argument("--max-ticks", type=int, default=8000,
-                   help="stop after this many ticks (as `bench unstack`; a 6-object pile took up to 6,080)")
+    p.add_argument("--max-ticks", type=int, default=DEFAULT_MAX_TICKS, help="stop after this many ticks")
     p.add_argument("--tick-hz", type=float, default=20.0, help="tick rate on the (simulated) clock")
     p.add_argument("--realtime", action="store_true", help="pace the twin to wall-clock time")
     p.add_argument("--config", default=None, help="hardware configuration JSON (with --hardware)")

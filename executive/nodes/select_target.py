@@ -118,6 +118,7 @@ class SelectTarget(_SelectBase):
         tried = self._tried(frame)
         heights = object_heights(frame, graph) if self.get_input("prefer") == "height" else None
         excluded = tuple(sorted(set(tried) | set(set_back)))
+        rests_on = risers(graph, self._set_back_value())
 
         def choose(exclude: tuple[int, ...]):
             return select_secure_target(
@@ -129,7 +130,7 @@ class SelectTarget(_SelectBase):
                 exclude=exclude,
                 heights=heights,
                 rise_m=self.get_input("rise"),
-                rests_on=risers(graph, self._set_back_value()),
+                rests_on=rests_on,
             )
 
         choice = choose(excluded)

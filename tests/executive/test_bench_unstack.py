@@ -104,12 +104,11 @@ def test_insecure_picks_are_counted_by_the_kind_of_grasp():
     assert counts == {"leaning": [0, 1], "shifted": [1, 1], "turned": [1, 1], "widened": [1, 2], "shallow": [1, 1],
                       "as_detected": [0, 1]}
     a = {"episodes": 1, "cleared_rate": 1.0, "removed": 4, "objects": 4, "insecure_picks": 4, "picks": 6,
-         "insecure_pick_rate": 0.67, "insecure_picks_on_piles_with_secure_order": 3,
+         "insecure_pick_rate": 0.67, "insecure_picks_on_piles_with_secure_order": 4,
          "piles_without_secure_order": 0, "failed_grasps": 0, "failed_grasp_rate": 0.0, "retries": 0,
          "ticks": 10, "sim_s_per_object": 1.0, "wall_s_per_object": 1.0, "insecure_by_grasp": counts}
-    assert ("| `unstack.xml` | 0/1 (0.0%) | 1/1 (100.0%) | 1/1 (100.0%) | 1/2 (50.0%) | 1/1 (100.0%) | 0/1 (0.0%) |"
-            in markdown_table(
-        {"trees": {"trees/unstack.xml": a}}))
+    row = "| `unstack.xml` | 0/1 (0.0%) | 1/1 (100.0%) | 1/1 (100.0%) | 1/2 (50.0%) | 1/1 (100.0%) | 0/1 (0.0%) |"
+    assert row in markdown_table({"trees": {"trees/unstack.xml": a}})
 
 
 def test_insecure_picks_are_counted_by_whether_something_rested_on_the_picked_object():
