@@ -39,6 +39,14 @@ def disturbed_too_much(move_m: float, tilt_rad: float) -> bool:
     return move_m > INSECURE_MOVE_M or tilt_rad > INSECURE_TILT_RAD
 
 
+def carried_farthest(pinched: list[int], moves: dict[int, tuple[float, float]]) -> int:
+    """Of the objects pinched at once, the one that moved farthest during the pick (the one the hand
+    carried away); moves within a millimetre of each other go to the lowest index (a grasp that
+    carried nothing away)."""
+    farthest = max(moves.get(i, (0.0, 0.0))[0] for i in pinched)
+    return min(i for i in pinched if moves.get(i, (0.0, 0.0))[0] >= farthest - 1e-3)
+
+
 @dataclass
 class PickRecord:
     target_index: int | None
@@ -57,9 +65,12 @@ class PickRecord:
 class PickMonitor:
     """Watches every pile object but the picked one from the start of a pick to its end.
 
-    The picked object is the one pinched between both fingers while the hand is commanded shut. An
-    object the open fingers merely bump (or fling away) on the way down stays watched, and so does a
-    second object lifted along with the first: both make the pick insecure.
+    The picked object is the one pinched between both fingers while the hand is commanded shut. When the
+    fingers pinch two at once (pads that close on a bar also touch the book it lies on), it is the one
+    the hand carried farthest by the end of the pick: the other stays watched, and makes the pick
+    insecure only if it moved too. An object the open fingers merely bump (or fling away) on the way
+    down stays watched, and so does a second object lifted along with the first: both make the pick
+    insecure.
     """
 
     def __init__(
@@ -74,6 +85,7 @@ class PickMonitor:
         self.finger_links = finger_links
         self.hand_shut = hand_shut
         self._picked: int | None = None
+        self._pinched: list[int] = []  # the objects pinched when the hand first closed on something
         self._start: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._resting_on: dict[int, list[int]] = {}  # object index → indices resting on it, at begin
         self._record: PickRecord | None = None
@@ -86,6 +98,7 @@ class PickMonitor:
         """Start watching; the picked object is recognised as the one the closing fingers pinch."""
         self._record = PickRecord(target_index)
         self._picked = None
+        self._pinched = []
         # Only the pile is watched: objects in (or dropped near) the tray are done with.
         pile = list(self.pile_objects())
         self._start = {o.index: self.world.pose(o.body) for o in pile}
@@ -101,17 +114,14 @@ class PickMonitor:
     def observe(self) -> None:
         if self._record is None:
             return
-        if self._picked is None and self.hand_shut():
-            pinched = [
+        if not self._pinched and self.hand_shut():
+            self._pinched = [
                 o.index
                 for o in self.world.objects
                 if o.index in self._start and self._fingers_touching(o.body) == len(self.finger_links)
             ]
-            if pinched:
-                self._picked = min(pinched)
-                self._record.disturbed.pop(self._picked, None)
         for o in self.world.objects:
-            if o.index == self._picked or o.index not in self._start:
+            if o.index not in self._start:
                 continue
             p0, q0 = self._start[o.index]
             p, q = self.world.pose(o.body)
@@ -122,6 +132,9 @@ class PickMonitor:
     def end(self) -> PickRecord | None:
         self.observe()
         record, self._record = self._record, None
+        if record is not None and self._pinched:
+            self._picked = carried_farthest(self._pinched, record.disturbed)
+            record.disturbed.pop(self._picked, None)
         if record is not None:
             record.target_index = self._picked if self._picked is not None else record.target_index
             if self._picked is not None:

@@ -100,6 +100,29 @@ def test_a_pick_records_what_rested_on_the_picked_object(world, pick_lower):
         assert record.target_index == upper.index and record.resting_on_picked == []
 
 
+def test_of_two_objects_pinched_at_once_the_one_carried_away_is_the_pick(world):
+    # Pads that close on the upper puck also touch the lower one it rests on: both count as pinched
+    # (no finger links here). The hand carries the upper away; the lower stays where it was, so the pick
+    # took the upper, nothing rested on it, and nothing else was disturbed.
+    cx, cy = PILE_CENTER[0], PILE_CENTER[1]
+    lower = _puck(world, cx, cy, 0.011)
+    upper = _puck(world, cx, cy, 0.033, radius=0.025)
+    world.settle(1.0)
+    monitor = PickMonitor(world, lambda: list(world.objects), finger_links=(), hand_shut=lambda: True)
+    monitor.begin()
+    monitor.observe()
+    pb.resetBasePositionAndOrientation(upper.body, [cx, cy + 0.4, 0.2], [0, 0, 0, 1], physicsClientId=world.client)
+    record = monitor.end()
+    assert record.target_index == upper.index and record.resting_on_picked == []
+    assert not record.insecure and upper.index not in record.disturbed
+    # Had the lower one gone with it, the pick would have lifted a stack: insecure.
+    monitor.begin()
+    monitor.observe()
+    pb.resetBasePositionAndOrientation(lower.body, [cx, cy + 0.4, 0.1], [0, 0, 0, 1], physicsClientId=world.client)
+    pb.resetBasePositionAndOrientation(upper.body, [cx, cy + 0.45, 0.15], [0, 0, 0, 1], physicsClientId=world.client)
+    assert monitor.end().insecure
+
+
 def test_no_grasp_closes_across_a_steep_lean(monkeypatch):
     # Pile 3,300,016: a book leans 36° across two mugs. Pads closing across its lean squeeze two edges at
     # different heights; in the oracle's run it turned in the hand and fell back onto the mugs.
