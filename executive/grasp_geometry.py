@@ -71,6 +71,7 @@ class GraspPose3D:
     turned_deg: float | None = None  # it fits only with the closing axis turned by this much (see turns_deg)
     lean_deg: float | None = None  # a leaning grasp: the closing axis raised by this much (see lean_max_deg)
     shifted_m: float = 0.0  # it fits only with the centre moved this far along the pads (see shifts_m)
+    squared_deg: float = 0.0  # the rectangle's closing axis was turned this much onto a box's side (see square_deg)
 
 
 def lean_patch(frame: RGBDFrame, rect: GraspRect, depth: float) -> np.ndarray:
@@ -148,8 +149,15 @@ def grasp_pose_from_rect(
     turns_deg: tuple[float, ...] = (),
     lean_max_deg: float = 0.0,
     shifts_m: tuple[float, ...] = (),
+    square_deg: float = 0.0,
 ) -> GraspPose3D:
     """The top-down grasp pose for a rectangle, or ok=False with the reason it does not fit.
+
+    square_deg: where the top face under the centre is a box's (executive.top_face: a rectangle seen from
+    above) and the rectangle's closing axis is off its nearer side's normal by no more than this, the axis
+    is turned onto it before anything else is tried, so the pads close flat on two sides rather than on
+    two corners (a box held by its corners holds with the friction at its limit, and slips out on the
+    way). 0: off.
 
     shallow: the object rests on another one, whose top may hide right under the object's sides where
     the depth image cannot see it (a plate on a plate of the same size); the pads then reach only the
@@ -197,6 +205,10 @@ def grasp_pose_from_rect(
     if opening < 1e-4:
         return GraspPose3D(False, "degenerate rectangle (zero opening)")
     axis /= opening
+    squared = _turn_onto_box_side(frame, rect, axis, square_deg) if square_deg > 0 else 0.0
+    if squared:
+        c, s = np.cos(np.deg2rad(squared)), np.sin(np.deg2rad(squared))
+        axis = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1], 0.0])
     cloud = points_in_base(frame) if cloud is None else cloud
     rel = cloud[:, :2] - top[:2]  # every point's offset from the centre, for each closing axis tried
     # The points the hand's body can reach over, whichever way it turns: a few thousand of the cloud's ~77,000.
@@ -219,18 +231,30 @@ def grasp_pose_from_rect(
         first = _fit(top, axis, opening, *band, gripper, shallow, body_floor=body)
         if not first.ok and widen_m > 0:
             first = _widened(top, axis, opening, band, gripper, shallow, widen_m, first, body)
-    if first.ok:
-        return first
-    if turns_deg:
+    if not first.ok and turns_deg:
         first = _turned(rect, frame, top, axis, patch, first, rel, cloud, near_rel, near_z, gripper, shallow, turns_deg,
                         lean_max_deg)
-    if first.ok or not shifts_m:
-        return first
-    return _shifted(rect, frame, top, axis, first, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg, shifts_m)
+    if not first.ok and shifts_m:
+        first = _shifted(rect, frame, top, axis, first, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg,
+                         shifts_m, square_deg)
+    if squared and first.ok and not first.squared_deg:
+        return replace(first, reason=f"closing axis squared to the box's side by {squared:+.0f}°, {first.reason}",
+                       squared_deg=squared)
+    return first
+
+
+def _turn_onto_box_side(frame: RGBDFrame, rect: GraspRect, axis: np.ndarray, square_deg: float) -> float:
+    """The turn (°) that puts `axis` square to the box face under the rectangle's centre, when the face is a
+    box's and the turn is no more than square_deg; 0 otherwise (see grasp_pose_from_rect)."""
+    face = top_face(frame, rect.cx, rect.cy)
+    if face is None or not face.rectangular:
+        return 0.0
+    turn = face.turn_to_square(axis)
+    return turn if abs(turn) <= square_deg else 0.0
 
 
 def _shifted(rect, frame, top, axis, first: GraspPose3D, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg,
-             shifts_m) -> GraspPose3D:
+             shifts_m, square_deg) -> GraspPose3D:
     """grasp_pose_from_rect at centres moved along the pads by shifts_m either way (see there), on the top face."""
     face = top_face_mask(frame, rect.cx, rect.cy)
     if face is None:
@@ -246,7 +270,7 @@ def _shifted(rect, frame, top, axis, first: GraspPose3D, cloud, gripper, shallow
                 continue  # off the object's top face
             moved = replace(rect, cx=float(u), cy=float(v))
             fit = grasp_pose_from_rect(moved, frame, cloud=cloud, gripper=gripper, shallow=shallow, widen_m=widen_m,
-                                       turns_deg=turns_deg, lean_max_deg=lean_max_deg)
+                                       turns_deg=turns_deg, lean_max_deg=lean_max_deg, square_deg=square_deg)
             if fit.ok:
                 return replace(fit, reason=f"centre moved {d * 1000:.0f} mm along the pads, {fit.reason} "
                                            f"({first.reason})", shifted_m=float(d))

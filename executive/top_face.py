@@ -6,7 +6,10 @@ whatever lies beside it. In three benchmark runs of the learned trees (eleventh 
 picks repeated between runs counted once), a closing axis turned off CSL-YOLO's rectangle on an object
 GrRN called a box, a book or a bar was insecure on 15 of 41 picks when turned ±30° or ±60°, and on 1 of
 28 when turned 0° or 90°.
-ComputeGraspPose uses this to keep a turned axis square to an elongated face.
+ComputeGraspPose uses this to keep a turned axis square to an elongated face, and (square) to turn a
+rectangle's axis that is a little off a box's sides onto them: pads closing 13° off the sides of a book
+standing on end touched it at two corners, held it with the friction at its limit and lost it on the way
+to the tray (pile 3,300,043, seventeenth session).
 
 The face is the region of the image connected to the pixel whose points stand within FACE_BAND_M of the
 pixel's height (a box's flat top; the crest of a lying can, along its axis). Heights, not depths: seen at
@@ -29,6 +32,9 @@ FACE_WINDOW_PX = 130  # the face is looked for this far around the pixel (≈ 14
 FACE_MIN_PIXELS = 40  # fewer: too little of it is seen to tell its shape
 ELONGATED_ASPECT = 1.4  # a face whose long side is this much longer than its short side has a direction
 SQUARE_TOLERANCE_DEG = 15.0  # a closing axis this close to one of the face's axes closes square on its sides
+# A face that fills this much of its minimum-area rectangle (its convex hull's area) is a box's: its sides are
+# the rectangle's. A disc fills π/4 ≈ 0.79 (a can's, a plate's top): its rectangle's axes mean nothing.
+RECTANGULAR_FILL = 0.9
 
 
 @dataclass(frozen=True)
@@ -36,6 +42,7 @@ class TopFace:
     long_axis: np.ndarray  # unit, horizontal (base frame), along the face's long side
     long_m: float
     short_m: float
+    fill: float = 1.0  # the face's convex hull's area over its minimum-area rectangle's (seen from above)
 
     @property
     def aspect(self) -> float:
@@ -49,6 +56,17 @@ class TopFace:
         """How far (°, 0 to 45) the horizontal `axis` is from the nearer of the face's two axes."""
         a = np.degrees(np.arctan2(axis[1], axis[0]) - np.arctan2(self.long_axis[1], self.long_axis[0])) % 90.0
         return float(min(a, 90.0 - a))
+
+    @property
+    def rectangular(self) -> bool:
+        """The face is a box's: its minimum-area rectangle's sides are its own."""
+        return self.fill >= RECTANGULAR_FILL
+
+    def turn_to_square(self, axis: np.ndarray) -> float:
+        """The signed turn (°, counter-clockwise seen from above, -45 to 45) that brings the horizontal `axis`
+        onto the nearer of the face's two axes."""
+        a = np.degrees(np.arctan2(axis[1], axis[0]) - np.arctan2(self.long_axis[1], self.long_axis[0])) % 90.0
+        return float(-a if a <= 45.0 else 90.0 - a)
 
     def closes_askew(self, axis: np.ndarray) -> bool:
         """Pads closing along `axis` would meet this face's sides at an angle, and turn it in the hand."""
@@ -92,9 +110,11 @@ def top_face(frame: RGBDFrame, u: float, v: float) -> TopFace | None:
     if flooded is None:
         return None
     face, base, _, _ = flooded
-    (_, _), (side_a, side_b), angle = cv2.minAreaRect(base[face][:, :2].astype(np.float32))
+    xy = base[face][:, :2].astype(np.float32)
+    (_, _), (side_a, side_b), angle = cv2.minAreaRect(xy)
+    fill = float(cv2.contourArea(cv2.convexHull(xy))) / max(float(side_a * side_b), 1e-12)
     t = np.deg2rad(angle)
     along_a = np.array([np.cos(t), np.sin(t), 0.0])  # OpenCV's angle is that of the side of length side_a
     if side_a >= side_b:
-        return TopFace(along_a, float(side_a), float(side_b))
-    return TopFace(np.array([-along_a[1], along_a[0], 0.0]), float(side_b), float(side_a))
+        return TopFace(along_a, float(side_a), float(side_b), fill)
+    return TopFace(np.array([-along_a[1], along_a[0], 0.0]), float(side_b), float(side_a), fill)

@@ -69,7 +69,7 @@
         <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
-            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" shifts="0.01;0.02"/>
+            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" shifts="0.01;0.02" square="20"/>
             <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" plan="{plan}"/>
           </Sequence>
         </RetryUntilSuccessful>
@@ -92,9 +92,10 @@
       <input_port name="turns" type="list[float]" default="">when the rectangle does not fit, try closing axes turned by these angles (°, in [-90, 90])</input_port>
       <input_port name="lean" type="float" default="0.0">where the surface at the centre is flat and leans 20° or more along the closing axis, come down its normal with the closing axis raised, up to this many degrees; 0: always straight down</input_port>
       <input_port name="shifts" type="list[float]" default="">when nothing fits at the centre, move it along the pads by these distances either way (m, in (0, 0.04]), staying on the top face, and search again</input_port>
+      <input_port name="square" type="float" default="0.0">where the top face under the centre is a box's (a rectangle seen from above), turn a closing axis up to this many degrees off its sides square to them, so the pads close flat on two sides (°, in [0, 45]); 0: the rectangle's axis as it is</input_port>
       <output_port name="grasp_pose" type="Pose">end-effector pose at the grasp</output_port>
       <output_port name="opening" type="float" default="{opening}">finger opening for the approach (m)</output_port>
-      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them and the palm and wrist above whatever stands under the hand (shallow when the graph says the target rests on another object); with widen &gt; 0 a rectangle too narrow for the object is widened until the pads clear it; with turns, when the rectangle still does not fit, closing axes turned by those angles about its centre are searched, each at the narrowest opening the depth image allows, skipping those askew to an elongated top face (the object would turn in the hand); with lean, a surface leaning along the closing axis is approached down its normal; with shifts, when nothing fits at the centre, the same search with the centre moved along the pads by those distances, on the same top face. FAILURE when no grasp fits.</description>
+      <description>Rectangle + depth + intrinsics + camera pose → a top-down grasp pose in the base frame, with the opening and a depth that keeps the fingers above whatever lies under them and the palm and wrist above whatever stands under the hand (shallow when the graph says the target rests on another object); with widen &gt; 0 a rectangle too narrow for the object is widened until the pads clear it; with turns, when the rectangle still does not fit, closing axes turned by those angles about its centre are searched, each at the narrowest opening the depth image allows, skipping those askew to an elongated top face (the object would turn in the hand); with lean, a surface leaning along the closing axis is approached down its normal; with shifts, when nothing fits at the centre, the same search with the centre moved along the pads by those distances, on the same top face; with square, a closing axis a little off the sides of the box under the centre is first turned square to them. FAILURE when no grasp fits.</description>
     </Action>
     <Action ID="DetectGrasps">
       <input_port name="frame" type="RGBDFrame">the frame to detect grasps in</input_port>

@@ -121,7 +121,8 @@ class ComputeGraspPose(Node):
         "narrowest opening the depth image allows, skipping those askew to an elongated top face (the object would "
         "turn in the hand); with lean, a surface leaning along the closing axis is approached "
         "down its normal; with shifts, when nothing fits at the centre, the same search with the centre moved along "
-        "the pads by those distances, on the same top face. FAILURE when no grasp fits."
+        "the pads by those distances, on the same top face; with square, a closing axis a little off the sides of "
+        "the box under the centre is first turned square to them. FAILURE when no grasp fits."
     )
     PORTS = (
         InputPort("grasp", GraspRect, description="the chosen rectangle"),
@@ -160,6 +161,14 @@ class ComputeGraspPose(Node):
             description="when nothing fits at the centre, move it along the pads by these distances either way (m, "
             "in (0, 0.04]), staying on the top face, and search again",
         ),
+        InputPort(
+            "square",
+            float,
+            default=0.0,
+            description="where the top face under the centre is a box's (a rectangle seen from above), turn a closing "
+            "axis up to this many degrees off its sides square to them, so the pads close flat on two sides (°, in "
+            "[0, 45]); 0: the rectangle's axis as it is",
+        ),
         OutputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
         OutputPort("opening", float, description="finger opening for the approach (m)", default="{opening}"),
     )
@@ -176,6 +185,9 @@ class ComputeGraspPose(Node):
         lean = values.get("lean", 0.0)
         if isinstance(lean, float) and not 0.0 <= lean <= MAX_LEAN_DEG:
             problems.append(f"port 'lean': expected degrees in [0, {MAX_LEAN_DEG:g}], got {lean}")
+        square = values.get("square", 0.0)
+        if isinstance(square, float) and not 0.0 <= square <= 45.0:
+            problems.append(f"port 'square': expected degrees in [0, 45], got {square}")
         shifts = values.get("shifts", [])
         if isinstance(shifts, list) and any(not 0.0 < d <= MAX_SHIFT_M for d in shifts):
             problems.append(f"port 'shifts': expected metres in (0, {MAX_SHIFT_M:g}], got {shifts}")
@@ -198,6 +210,7 @@ class ComputeGraspPose(Node):
             turns_deg=tuple(self.get_input("turns")),
             lean_max_deg=self.get_input("lean"),
             shifts_m=tuple(self.get_input("shifts")),
+            square_deg=self.get_input("square"),
         )
         if not g.ok:
             self.feedback_message = g.reason
@@ -214,6 +227,7 @@ class ComputeGraspPose(Node):
             turned_deg=g.turned_deg,
             lean_deg=g.lean_deg,
             shifted_m=g.shifted_m,
+            squared_deg=g.squared_deg,
             opening_m=g.opening_m,
             node=self.name,
         )

@@ -70,3 +70,44 @@ def test_turned_axes_askew_to_a_bar_are_not_tried_and_square_ones_are():
     cube = frame_with_boxes([(0.0, -0.5, 0.02, 0.02, 0.03)])
     oblique = grasp_pose_from_rect(rect, cube, turns_deg=(0.0,))
     assert oblique.ok and oblique.turned_deg == 0.0
+
+
+def _with_disc(frame, x, y, radius, h):
+    """The frame with a can's flat top (a disc of `radius`, `h` high) drawn in, as frame_with_boxes draws a box."""
+    t = frame.T_base_camera
+    v, u = np.mgrid[0 : K.height, 0 : K.width]
+    d = CAMERA_HEIGHT - h
+    inside = np.hypot(t[0, 3] + (u - K.cx) / K.fx * d - x, t[1, 3] - (v - K.cy) / K.fy * d - y) <= radius
+    frame.depth_m[inside] = d
+    return frame
+
+
+def test_a_box_s_face_is_rectangular_and_a_can_s_is_not():
+    frame = _with_disc(frame_with_boxes([(0.0, -0.5, 0.023, 0.016, 0.06, math.radians(20.0))]), 0.1, -0.5, 0.033, 0.06)
+    box = top_face(frame, *_pixel(0.0, -0.5, 0.06))
+    can = top_face(frame, *_pixel(0.1, -0.5, 0.06))
+    assert box.rectangular and box.fill > 0.95
+    assert not can.rectangular and can.fill == pytest.approx(math.pi / 4, abs=0.04)
+    # The turn onto the nearer of the box's axes, signed counter-clockwise.
+    assert box.turn_to_square(_axis(8.0)) == pytest.approx(12.0, abs=1.0)
+    assert box.turn_to_square(_axis(100.0)) == pytest.approx(10.0, abs=1.0)
+    assert box.turn_to_square(_axis(-50.0)) == pytest.approx(-20.0, abs=1.0)
+
+
+def test_square_turns_a_rectangle_s_axis_onto_the_sides_of_a_box_and_leaves_a_can_alone():
+    # A book standing on end, 46 × 32 mm, its sides 20° from base x; the detector's axis 8° from base x.
+    frame = _with_disc(frame_with_boxes([(0.0, -0.5, 0.023, 0.016, 0.06, math.radians(20.0))]), 0.1, -0.5, 0.033, 0.06)
+    rect = _oblique_rect(0.0, -0.5, 0.06, 8.0, 0.07)
+    as_detected = grasp_pose_from_rect(rect, frame)
+    assert as_detected.ok and as_detected.squared_deg == 0.0
+    assert math.degrees(as_detected.yaw_rad) % 180.0 == pytest.approx(8.0, abs=1.0)
+    squared = grasp_pose_from_rect(rect, frame, square_deg=20.0)
+    assert squared.ok and squared.squared_deg == pytest.approx(12.0, abs=1.0), squared.reason
+    assert math.degrees(squared.yaw_rad) % 180.0 == pytest.approx(20.0, abs=1.0)
+    assert squared.reason.startswith("closing axis squared to the box's side by +12°")
+    # Not past the limit: 12° off is more than 10°.
+    assert grasp_pose_from_rect(rect, frame, square_deg=10.0).squared_deg == 0.0
+    # A can's top has no sides: the axis stays the detector's.
+    on_can = grasp_pose_from_rect(_oblique_rect(0.1, -0.5, 0.06, 8.0, 0.085), frame, square_deg=20.0)
+    assert on_can.ok and on_can.squared_deg == 0.0, on_can.reason
+    assert math.degrees(on_can.yaw_rad) % 180.0 == pytest.approx(8.0, abs=1.0)

@@ -748,3 +748,5 @@ def test_compute_grasp_pose_rejects_a_negative_or_huge_widening():
     assert ComputeGraspPose.check_ports({"shifts": [0.0, 0.05]}, 0) == [
         "port 'shifts': expected metres in (0, 0.04], got [0.0, 0.05]"
     ]
+    assert ComputeGraspPose.check_ports({"square": 20.0}, 0) == []
+    assert ComputeGraspPose.check_ports({"square": 50.0}, 0) == ["port 'square': expected degrees in [0, 45], got 50.0"]
