@@ -30,7 +30,9 @@ class GroundTruth(Protocol):
 
     def ground_truth_stack(self, segmentation: np.ndarray) -> tuple[StackGraph, list[int]]: ...
 
-    def ground_truth_grasps(self, uncovered_only: bool = False, max_lean_rad: float = 0.0) -> list[GraspRect]: ...
+    def ground_truth_grasps(
+        self, uncovered_only: bool = False, max_lean_rad: float = 0.0, seeds: bool = False
+    ) -> list[GraspRect]: ...
 
 
 class SetupError(Exception):

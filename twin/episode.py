@@ -16,6 +16,7 @@ import pybullet as pb
 from perception.types import Detection, GraspRect, StackGraph
 from twin.backend import OBSERVE_Q, TwinBackend
 from twin.camera import CameraModel, Lighting
+from twin.grasp_seeds import seed_rect
 from twin.grasps import grasps_for_object, visible_at_center
 from twin.ground_truth import masks_and_boxes, support_adjacency
 from twin.randomize import load_textures
@@ -228,10 +229,13 @@ class TwinEpisode:
         dets = [Detection(tuple(boxes[k]), objs[k].spec.category, 1.0, object_id=n) for n, k in enumerate(keep)]
         return StackGraph(dets, adj.astype(float)), [objs[k].index for k in keep]
 
-    def ground_truth_grasps(self, uncovered_only: bool = False, max_lean_rad: float = 0.0) -> list[GraspRect]:
+    def ground_truth_grasps(
+        self, uncovered_only: bool = False, max_lean_rad: float = 0.0, seeds: bool = False
+    ) -> list[GraspRect]:
         """Geometric grasps of every pile object whose centre the last frame shows on that object; with
         uncovered_only, only of the objects nothing rests on (a perfect detector of secure grasps); with
-        max_lean_rad, also across the faces of boxes leaning up to that much (see twin.grasps)."""
+        max_lean_rad, also across the faces of boxes leaning up to that much (see twin.grasps); with seeds,
+        a seed rectangle (twin.grasp_seeds) for each of those objects that gets no grasp."""
         rects: list[GraspRect] = []
         camera = self.backend.camera.model
         seg = self.backend.camera.last_segmentation
@@ -240,11 +244,16 @@ class TwinEpisode:
             covered = support_adjacency(self.world.client, [o.body for o in objects]).any(axis=0)
             objects = [o for o, c in zip(objects, covered, strict=True) if not c]
         for o in objects:
-            for c in grasps_for_object(
-                self.world.client, o.body, o.spec.shape, camera, self.world.table, self._rng, max_lean_rad=max_lean_rad
-            ):
-                if seg is None or visible_at_center(c.rect, seg, o.body):
-                    rects.append(c.rect)
+            own = [
+                c.rect
+                for c in grasps_for_object(
+                    self.world.client, o.body, o.spec.shape, camera, self.world.table, self._rng,
+                    max_lean_rad=max_lean_rad,
+                )
+                if seg is None or visible_at_center(c.rect, seg, o.body)
+            ]
+            seed = seed_rect(seg == o.body) if seeds and not own and seg is not None else None
+            rects += own + ([seed] if seed is not None else [])
         return rects
 
     def object_states(self) -> list[dict]:

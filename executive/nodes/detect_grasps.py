@@ -44,6 +44,13 @@ class DetectGrasps(Node):
             description="ground_truth only: also rectangles across the faces of boxes leaning up to this many "
             "degrees (for ComputeGraspPose lean); 0: none",
         ),
+        InputPort(
+            "seeds",
+            bool,
+            default=False,
+            description="ground_truth only: an object the label generator gives no grasp gets one seed rectangle on "
+            "its mask, across its narrow direction, for ComputeGraspPose's search to make fit (twin.grasp_seeds)",
+        ),
         OutputPort("grasps", "GraspRects", description="list of GraspRect, best first"),
     )
 
@@ -76,7 +83,9 @@ class DetectGrasps(Node):
             grasps = list(self.context.recorded.grasps)
         elif self.get_input("source") == "ground_truth":
             grasps = self.context.ground_truth.ground_truth_grasps(
-                uncovered_only=self.get_input("uncovered_only"), max_lean_rad=math.radians(self.get_input("leaning"))
+                uncovered_only=self.get_input("uncovered_only"),
+                max_lean_rad=math.radians(self.get_input("leaning")),
+                seeds=self.get_input("seeds"),
             )
         else:
             model = self.context.models.csl_yolo(weights_path(self.get_input("weights")))
