@@ -52,6 +52,9 @@ LEAN_LINE_RMS_M = 0.0015  # a half of the profile that a line fits this well is 
 LEAN_FACE_M = 0.005  # in the leaning hand's frame, depth points this close to the top's height are the face
 LEAN_BEND_DEG = 10.0  # two flat halves sloping this differently are a curved surface (a can's: ≈ 20-30°) ...
 LEAN_EDGE_DEG = 45.0  # ... or, this differently, an edge between two faces (a box's: ≈ 90°)
+# A closing axis this close to a box's side already closes flat on it: the face's axes, from the depth image,
+# are no surer than that.
+SQUARE_MIN_DEG = 2.0
 MAX_SHIFT_M = 0.04  # the most a tree may move a centre along the pads: further is another spot than the rectangle's
 BODY_CLEARANCE_M = 0.005  # the palm and the wrist stop at least this far above whatever stands under them
 BODY_SIDE_MARGIN_M = 0.005  # their footprint, this much larger all round (the approach line's tolerance)
@@ -250,7 +253,7 @@ def _turn_onto_box_side(frame: RGBDFrame, rect: GraspRect, axis: np.ndarray, squ
     if face is None or not face.rectangular:
         return 0.0
     turn = face.turn_to_square(axis)
-    return turn if abs(turn) <= square_deg else 0.0
+    return turn if SQUARE_MIN_DEG <= abs(turn) <= square_deg else 0.0
 
 
 def _shifted(rect, frame, top, axis, first: GraspPose3D, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg,

@@ -85,6 +85,7 @@
       <input_port name="conf_threshold" type="float" default="0.25">csl_yolo only: keep rectangles whose objectness is above this</input_port>
       <input_port name="uncovered_only" type="bool" default="false">ground_truth only: just the grasps on objects nothing rests on (a perfect secure-grasp detector: the oracle's upper bound)</input_port>
       <input_port name="leaning" type="float" default="0.0">ground_truth only: also rectangles across the faces of boxes leaning up to this many degrees (for ComputeGraspPose lean); 0: none</input_port>
+      <input_port name="seeds" type="bool" default="false">ground_truth only: an object the label generator gives no grasp gets one seed rectangle on its mask, across its narrow direction, for ComputeGraspPose's search to make fit (twin.grasp_seeds)</input_port>
       <output_port name="grasps" type="GraspRects">list of GraspRect, best first</output_port>
       <description>Detect grasp rectangles (x, y, h, w, θ). source=csl_yolo runs CSL-YOLO on the colour image; source=ground_truth uses the twin's geometric grasps (oracle baseline, twin only).</description>
     </Action>

@@ -3,7 +3,11 @@
      grasps; the grasps only on objects nothing rests on, so no rectangle of a covered neighbour can be
      associated with the target). Boxes whose faces lean 20-40° (a book lying across two mugs) get
      rectangles too, and ComputeGraspPose comes down the normal of their top face with the pads square
-     to the faces (lean="40"). Twin only. -->
+     to the faces (lean="40"). The grasp search is the learned tree's (widen, turns, shifts, square), so
+     the two trees differ only in perception; and an uncovered object the label generator gives no
+     rectangle (a lying mug wider than the hand across its body) gets a seed rectangle on its mask
+     (seeds="true") for that search to start from: ComputeGraspPose makes it fit in the depth image or
+     refuses it. Twin only. -->
 <root BTCPP_format="4" main_tree_to_execute="Unstack">
   <include path="pick.xml"/>
 
@@ -17,7 +21,7 @@
         <Fallback>
           <IsPileCleared graph="{graph}"/>
           <Sequence name="PickOne">
-            <DetectGrasps source="ground_truth" uncovered_only="true" leaning="40" frame="{frame}" grasps="{grasps}"/>
+            <DetectGrasps source="ground_truth" uncovered_only="true" leaning="40" seeds="true" frame="{frame}" grasps="{grasps}"/>
             <Fallback>
               <Sequence>
                 <SubTree ID="PlanSecurePick" _autoremap="true"/>
@@ -43,7 +47,7 @@
         <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}"/>
-            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" lean="40"/>
+            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" shifts="0.01;0.02" square="20"/>
             <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" shake_off="180" plan="{plan}"/>
           </Sequence>
         </RetryUntilSuccessful>
@@ -78,6 +82,7 @@
       <input_port name="conf_threshold" type="float" default="0.25">csl_yolo only: keep rectangles whose objectness is above this</input_port>
       <input_port name="uncovered_only" type="bool" default="false">ground_truth only: just the grasps on objects nothing rests on (a perfect secure-grasp detector: the oracle's upper bound)</input_port>
       <input_port name="leaning" type="float" default="0.0">ground_truth only: also rectangles across the faces of boxes leaning up to this many degrees (for ComputeGraspPose lean); 0: none</input_port>
+      <input_port name="seeds" type="bool" default="false">ground_truth only: an object the label generator gives no grasp gets one seed rectangle on its mask, across its narrow direction, for ComputeGraspPose's search to make fit (twin.grasp_seeds)</input_port>
       <output_port name="grasps" type="GraspRects">list of GraspRect, best first</output_port>
       <description>Detect grasp rectangles (x, y, h, w, θ). source=csl_yolo runs CSL-YOLO on the colour image; source=ground_truth uses the twin's geometric grasps (oracle baseline, twin only).</description>
     </Action>
