@@ -67,8 +67,8 @@ class PickMonitor:
     """Watches every pile object but the picked one from the start of a pick to its end.
 
     The picked object is the one pinched between both fingers while the hand is commanded shut. When the
-    fingers pinch two at once (pads that close on a bar also touch the book it lies on), it is the one
-    the hand carried farthest by the end of the pick: the other stays watched, and makes the pick
+    fingers pinch two during the pick (pads that close on a book also touch the plate it lies on), it is
+    the one the hand carried farthest by the end of the pick: the other stays watched, and makes the pick
     insecure only if it moved too. An object the open fingers merely bump (or fling away) on the way
     down stays watched, and so does a second object lifted along with the first: both make the pick
     insecure.
@@ -86,7 +86,7 @@ class PickMonitor:
         self.finger_links = finger_links
         self.hand_shut = hand_shut
         self._picked: int | None = None
-        self._pinched: list[int] = []  # the objects pinched when the hand first closed on something
+        self._pinched: list[int] = []  # every object pinched at some moment while the hand was shut
         self._start: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._resting_on: dict[int, list[int]] = {}  # object index → indices resting on it, at begin
         self._record: PickRecord | None = None
@@ -115,11 +115,13 @@ class PickMonitor:
     def observe(self) -> None:
         if self._record is None:
             return
-        if not self._pinched and self.hand_shut():
-            self._pinched = [
+        if self.hand_shut():
+            self._pinched += [
                 o.index
                 for o in self.world.objects
-                if o.index in self._start and self._fingers_touching(o.body) == len(self.finger_links)
+                if o.index in self._start
+                and o.index not in self._pinched
+                and self._fingers_touching(o.body) == len(self.finger_links)
             ]
         for o in self.world.objects:
             if o.index not in self._start:
