@@ -52,7 +52,7 @@
         <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
-            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" shifts="0.01;0.02"/>
+            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" shifts="0.01;0.02" square="20"/>
             <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" plan="{plan}"/>
           </Sequence>
         </RetryUntilSuccessful>
