@@ -41,7 +41,7 @@ def disturbed_too_much(move_m: float, tilt_rad: float) -> bool:
 
 
 def carried_farthest(pinched: list[int], moves: dict[int, tuple[float, float]]) -> int:
-    """Of the objects pinched at once, the one that moved farthest during the pick (the one the hand
+    """Of the objects pinched during a pick, the one that moved farthest (the one the hand
     carried away); moves within a millimetre of each other go to the lowest index (a grasp that
     carried nothing away)."""
     farthest = max(moves.get(i, (0.0, 0.0))[0] for i in pinched)
@@ -85,7 +85,6 @@ class PickMonitor:
         self.pile_objects = pile_objects
         self.finger_links = finger_links
         self.hand_shut = hand_shut
-        self._picked: int | None = None
         self._pinched: list[int] = []  # every object pinched at some moment while the hand was shut
         self._start: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._resting_on: dict[int, list[int]] = {}  # object index → indices resting on it, at begin
@@ -98,7 +97,6 @@ class PickMonitor:
     def begin(self, target_index: int | None = None) -> None:
         """Start watching; the picked object is recognised as the one the closing fingers pinch."""
         self._record = PickRecord(target_index)
-        self._picked = None
         self._pinched = []
         # Only the pile is watched: objects in (or dropped near) the tray are done with.
         pile = list(self.pile_objects())
@@ -136,13 +134,11 @@ class PickMonitor:
         self.observe()
         record, self._record = self._record, None
         if record is not None and self._pinched:
-            self._picked = carried_farthest(self._pinched, record.disturbed)
-            record.disturbed.pop(self._picked, None)
-        if record is not None:
-            record.target_index = self._picked if self._picked is not None else record.target_index
-            if self._picked is not None:
-                record.resting_on_picked = list(self._resting_on.get(self._picked, []))
-                record.picked_label = next(o.spec.category for o in self.world.objects if o.index == self._picked)
+            picked = carried_farthest(self._pinched, record.disturbed)
+            record.disturbed.pop(picked, None)
+            record.target_index = picked
+            record.resting_on_picked = list(self._resting_on.get(picked, []))
+            record.picked_label = next(o.spec.category for o in self.world.objects if o.index == picked)
         return record
 
 
