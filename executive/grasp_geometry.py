@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from executive.depth_points import points_in_base
-from executive.top_face import top_face, top_face_mask
+from executive.top_face import TopFace, top_face, top_face_mask
 from perception.types import GraspRect
 from robot.grasp_pose import leaning_grasp, top_down_grasp
 from robot.gripper_geometry import KG2, GripperGeometry
@@ -55,6 +55,7 @@ LEAN_EDGE_DEG = 45.0  # ... or, this differently, an edge between two faces (a b
 # A closing axis this close to a box's side already closes flat on it: the face's axes, from the depth image,
 # are no surer than that.
 SQUARE_MIN_DEG = 2.0
+MAX_SQUARE_DEG = 45.0  # the most a tree may ask for: a closing axis is never further than this from a side
 MAX_SHIFT_M = 0.04  # the most a tree may move a centre along the pads: further is another spot than the rectangle's
 BODY_CLEARANCE_M = 0.005  # the palm and the wrist stop at least this far above whatever stands under them
 BODY_SIDE_MARGIN_M = 0.005  # their footprint, this much larger all round (the approach line's tolerance)
@@ -208,10 +209,10 @@ def grasp_pose_from_rect(
     if opening < 1e-4:
         return GraspPose3D(False, "degenerate rectangle (zero opening)")
     axis /= opening
-    squared = _turn_onto_box_side(frame, rect, axis, square_deg) if square_deg > 0 else 0.0
-    if squared:
-        c, s = np.cos(np.deg2rad(squared)), np.sin(np.deg2rad(squared))
-        axis = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1], 0.0])
+    # The face under the centre, found once: squaring and the turned axes both read it.
+    face = top_face(frame, rect.cx, rect.cy) if square_deg > 0 else None
+    squared = _turn_onto_box_side(face, axis, square_deg)
+    axis = _rotated(axis, squared) if squared else axis
     cloud = points_in_base(frame) if cloud is None else cloud
     rel = cloud[:, :2] - top[:2]  # every point's offset from the centre, for each closing axis tried
     # The points the hand's body can reach over, whichever way it turns: a few thousand of the cloud's ~77,000.
@@ -235,7 +236,8 @@ def grasp_pose_from_rect(
         if not first.ok and widen_m > 0:
             first = _widened(top, axis, opening, band, gripper, shallow, widen_m, first, body)
     if not first.ok and turns_deg:
-        first = _turned(rect, frame, top, axis, patch, first, rel, cloud, near_rel, near_z, gripper, shallow, turns_deg,
+        face = face if square_deg > 0 else top_face(frame, rect.cx, rect.cy)
+        first = _turned(face, top, axis, patch, first, rel, cloud, near_rel, near_z, gripper, shallow, turns_deg,
                         lean_max_deg)
     if not first.ok and shifts_m:
         first = _shifted(rect, frame, top, axis, first, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg,
@@ -246,10 +248,15 @@ def grasp_pose_from_rect(
     return first
 
 
-def _turn_onto_box_side(frame: RGBDFrame, rect: GraspRect, axis: np.ndarray, square_deg: float) -> float:
-    """The turn (°) that puts `axis` square to the box face under the rectangle's centre, when the face is a
+def _rotated(axis: np.ndarray, deg: float) -> np.ndarray:
+    """The horizontal `axis` turned by `deg` counter-clockwise, seen from above."""
+    c, s = np.cos(np.deg2rad(deg)), np.sin(np.deg2rad(deg))
+    return np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1], 0.0])
+
+
+def _turn_onto_box_side(face: TopFace | None, axis: np.ndarray, square_deg: float) -> float:
+    """The turn (°) that puts `axis` square to the top face under the rectangle's centre, when the face is a
     box's and the turn is no more than square_deg; 0 otherwise (see grasp_pose_from_rect)."""
-    face = top_face(frame, rect.cx, rect.cy)
     if face is None or not face.rectangular:
         return 0.0
     turn = face.turn_to_square(axis)
@@ -280,14 +287,13 @@ def _shifted(rect, frame, top, axis, first: GraspPose3D, cloud, gripper, shallow
     return first
 
 
-def _turned(rect, frame, top, axis, patch, first: GraspPose3D, rel, cloud, near_rel, near_z, gripper, shallow,
-            turns_deg, lean_max_deg) -> GraspPose3D:
-    """The closing axes turned by turns_deg about the centre (see grasp_pose_from_rect)."""
-    face = top_face(frame, rect.cx, rect.cy)
+def _turned(face: TopFace | None, top, axis, patch, first: GraspPose3D, rel, cloud, near_rel, near_z, gripper,
+            shallow, turns_deg, lean_max_deg) -> GraspPose3D:
+    """The closing axes turned by turns_deg about the centre (see grasp_pose_from_rect); `face` is the top
+    face under the centre."""
     askew: list[str] = []
     for turn in turns_deg:
-        c, s = np.cos(np.deg2rad(turn)), np.sin(np.deg2rad(turn))
-        turned = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1], 0.0])
+        turned = _rotated(axis, turn)
         if face is not None and face.closes_askew(turned):
             askew.append(f"{turn:g}°")  # the object would turn in the hand (executive.top_face)
             continue

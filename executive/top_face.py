@@ -54,8 +54,7 @@ class TopFace:
 
     def off_square_deg(self, axis: np.ndarray) -> float:
         """How far (°, 0 to 45) the horizontal `axis` is from the nearer of the face's two axes."""
-        a = np.degrees(np.arctan2(axis[1], axis[0]) - np.arctan2(self.long_axis[1], self.long_axis[0])) % 90.0
-        return float(min(a, 90.0 - a))
+        return abs(self.turn_to_square(axis))
 
     @property
     def rectangular(self) -> bool:

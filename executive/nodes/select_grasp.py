@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from py_trees.common import Status
 
 from executive.bt import InoutPort, InputPort, Node, OutputPort
-from executive.grasp_geometry import MAX_LEAN_DEG, MAX_SHIFT_M, grasp_pose_from_rect
+from executive.grasp_geometry import MAX_LEAN_DEG, MAX_SHIFT_M, MAX_SQUARE_DEG, grasp_pose_from_rect
 from executive.nodes.attempts import remember, tried_on
 from executive.nodes.verify import box_iou
 from perception.reasoning import select_grasp
@@ -186,8 +186,8 @@ class ComputeGraspPose(Node):
         if isinstance(lean, float) and not 0.0 <= lean <= MAX_LEAN_DEG:
             problems.append(f"port 'lean': expected degrees in [0, {MAX_LEAN_DEG:g}], got {lean}")
         square = values.get("square", 0.0)
-        if isinstance(square, float) and not 0.0 <= square <= 45.0:
-            problems.append(f"port 'square': expected degrees in [0, 45], got {square}")
+        if isinstance(square, float) and not 0.0 <= square <= MAX_SQUARE_DEG:
+            problems.append(f"port 'square': expected degrees in [0, {MAX_SQUARE_DEG:g}], got {square}")
         shifts = values.get("shifts", [])
         if isinstance(shifts, list) and any(not 0.0 < d <= MAX_SHIFT_M for d in shifts):
             problems.append(f"port 'shifts': expected metres in (0, {MAX_SHIFT_M:g}], got {shifts}")
