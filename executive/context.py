@@ -16,6 +16,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from perception.types import GraspRect, StackGraph
+from robot.gripper_geometry import KG2
 from robot.interfaces import Backend
 from robot.kinematics import OBSERVE_Q, Kinematics
 from robot.limits import Limits
@@ -113,5 +114,8 @@ class RunContext:
     ground_truth: GroundTruth | None = None
     events: EventSink = field(default_factory=EventSink)
     segmentation: Callable[[], np.ndarray | None] | None = None  # the twin camera's last segmentation
+    # The widest the pads can be apart now: the last Release's opening (closing only narrows it; unknown at
+    # the start, so the full opening). ExecuteTrajectory checks the fingertips against it.
+    hand_gap_m: float = KG2.max_opening_m
     # Replay only: the logged perception that stands in for the detectors (executive.runlog.counterfactual).
     recorded: Any = None

@@ -50,6 +50,10 @@ LEAN_BIN_M = 0.001
 LEAN_MIN_BINS = 6  # in each half of the profile
 LEAN_LINE_RMS_M = 0.0015  # a half of the profile that a line fits this well is flat (depth noise ≤ 2 mm a pixel)
 LEAN_FACE_M = 0.005  # in the leaning hand's frame, depth points this close to the top's height are the face
+# A box leaning 35-40° with its lower edge on the table leaves a wedge under its downhill face that the
+# downhill pad, 12 mm thick and parallel to the face, cannot reach the full min_pad_overlap_m into while
+# staying clear of the table; flat on a flat face, a pad this far down still holds it (see `_leaning`).
+LEAN_MIN_PAD_OVERLAP_M = 0.010
 LEAN_BEND_DEG = 10.0  # two flat halves sloping this differently are a curved surface (a can's: ≈ 20-30°) ...
 LEAN_EDGE_DEG = 45.0  # ... or, this differently, an edge between two faces (a box's: ≈ 90°)
 # A closing axis this close to a box's side already closes flat on it: the face's axes, from the depth image,
@@ -391,24 +395,31 @@ def _leaning(top, axis, lean, cloud, gripper) -> GraspPose3D:
     along = along - shift
     body = _body_floor(local[:, 0] - shift, local[:, 1], -local[:, 2], gripper)
     last = None
-    for o in np.arange(TURN_MIN_OPENING_M, gripper.max_opening_m + 1e-9, WIDEN_STEP_M):
-        # The table's height in this frame where it is highest under a finger (the downhill finger's far edge).
-        reach = o / 2 + gripper.pad_thickness_m
-        table = -(top[2] - reach * abs(np.sin(lean))) / np.cos(lean)
-        last = _fit(np.zeros(3), np.array([1.0, 0.0, 0.0]), float(o), along, height, gripper, True, table, body)
-        if last.ok:
-            center = top - last.center[2] * hand[:, 2]
-            return GraspPose3D(
-                True,
-                f"leaning {deg:.0f}° with the surface, opening {o * 1000:.0f} mm",
-                leaning_grasp(center, yaw, lean),
-                (float(center[0]), float(center[1]), float(center[2])),
-                yaw,
-                float(o),
-                float(top[2]),
-                last.floor_z,
-                lean_deg=deg,
-            )
+    # The full overlap at any opening first; only where none fits, pads LEAN_MIN_PAD_OVERLAP_M down the faces.
+    for overlap in (gripper.min_pad_overlap_m, min(LEAN_MIN_PAD_OVERLAP_M, gripper.min_pad_overlap_m)):
+        for o in np.arange(TURN_MIN_OPENING_M, gripper.max_opening_m + 1e-9, WIDEN_STEP_M):
+            # The table's height in this frame where it is highest under a finger (the downhill finger's far edge).
+            reach = o / 2 + gripper.pad_thickness_m
+            table = -(top[2] - reach * abs(np.sin(lean))) / np.cos(lean)
+            fit = _fit(np.zeros(3), np.array([1.0, 0.0, 0.0]), float(o), along, height, gripper, True, table, body,
+                       overlap)
+            if fit.ok:
+                center = top - fit.center[2] * hand[:, 2]
+                reach_m = gripper.pad_below_ee_m - fit.center[2]  # how far down the faces the pads reach
+                how = "" if overlap == gripper.min_pad_overlap_m else f", pads {reach_m * 1000:.0f} mm down the faces"
+                return GraspPose3D(
+                    True,
+                    f"leaning {deg:.0f}° with the surface, opening {o * 1000:.0f} mm{how}",
+                    leaning_grasp(center, yaw, lean),
+                    (float(center[0]), float(center[1]), float(center[2])),
+                    yaw,
+                    float(o),
+                    float(top[2]),
+                    fit.floor_z,
+                    lean_deg=deg,
+                )
+            if overlap == gripper.min_pad_overlap_m:
+                last = fit  # the full overlap's reason is the one to report
     return GraspPose3D(False, f"the surface leans {abs(deg):.0f}° along the closing axis and no leaning grasp fits "
                               f"({last.reason if last else 'no opening'})")
 
@@ -437,11 +448,13 @@ def _fit(
     shallow: bool,
     table_z: float = 0.0,
     body_floor: float = -np.inf,
+    min_overlap_m: float | None = None,
 ) -> GraspPose3D:
     """The pose for this centre, closing axis and opening, or why the fingers cannot go down there.
     `along`, `band_z`: the pads' band's points, their signed distance along the axis and their height;
     `table_z`: the table's height, the lowest the floor can be; `body_floor`: the lowest the end-effector
-    point may stop for the palm and the wrist to clear what stands under them (`_body_floor`)."""
+    point may stop for the palm and the wrist to clear what stands under them (`_body_floor`); `min_overlap_m`:
+    how far down the object's side the pads must reach (default: the gripper's min_pad_overlap_m)."""
     floor = -np.inf
     # Under each finger, and in the space its pad sweeps while closing onto the object (from the open
     # pad's outer face in to a few mm outside the object's side, which lies `clearance` inside the
@@ -457,8 +470,11 @@ def _fit(
     # The highest the hand may stop with the pads still reaching min_pad_overlap_m down the object's side;
     # a shallow grasp aims exactly there, so both use this one number (two ways of writing the same sum
     # differ in the last bit, and refused about one shallow grasp in sixteen).
-    highest_z = top[2] + gripper.pad_below_ee_m - gripper.min_pad_overlap_m
-    aim_z = highest_z if shallow else top[2] - GRASP_DEPTH_M
+    full_z = top[2] + gripper.pad_below_ee_m - gripper.min_pad_overlap_m
+    # With a smaller overlap allowed, a shallow grasp still aims at the full one and stops higher only as
+    # far as the floor makes it.
+    highest_z = full_z if min_overlap_m is None else top[2] + gripper.pad_below_ee_m - min_overlap_m
+    aim_z = full_z if shallow else top[2] - GRASP_DEPTH_M
     pads_z = floor + gripper.pad_below_ee_m + gripper.min_floor_gap_m
     grasp_z = max(aim_z, pads_z, body_floor)
     yaw = float(np.arctan2(axis[1], axis[0]))

@@ -13,7 +13,8 @@ by robot.validation.
   test_lift    (only with probe_height > 0) the first probe_height of the lift, so the executive can look
                whether anything else rose with the object before it commits (executive/lift_check.py)
   lift         back out along the approach by lift_height (straight up for a top-down grasp; a leaning
-               grasp draws the object out the way the hand came in, which the arm can also reach)
+               grasp draws the object out the way the hand came in, and where the arm cannot reach that
+               far along a tilted approach, out as far as the pre-grasp and then straight up)
   transfer     joint move to the drop (release) pose                          → executive OPENS the gripper
   retreat      straight up by retreat_height; with shake_off > 0, first a turn of the open hand about its
                approach (the wrist roll, joint 6) by that angle, so an object that hangs on a finger after
@@ -52,6 +53,8 @@ _STRETCH_MAX = 10.0
 MAX_JOINT_STEP_RAD = 0.5
 # A Cartesian line whose joint-space chain strays from the line is re-planned with twice the points.
 _MAX_CARTESIAN_STEPS = 40
+# An approach within this cosine of straight down (~2.6°) lifts straight up: no other way out to try.
+LIFT_TILT_COS = 0.999
 # The wrist roll: joint 6 turns the hand about its approach axis, through the end-effector point.
 WRIST_ROLL_JOINT = 5
 
@@ -305,8 +308,8 @@ def plan_back_out(kin: Kinematics, q_start: np.ndarray, limits: Limits, clear_z:
 
 # ---------------------------------------------------------------------------------------------- pick
 def _checked(name: str, traj: Trajectory, q_before: np.ndarray, limits: Limits, kin: Kinematics,
-             gripper_after: str | None = None) -> PlannedSegment:
-    report = validate(traj, q_before, limits, kin)
+             gripper_after: str | None = None, pad_gap_m: float | None = None) -> PlannedSegment:
+    report = validate(traj, q_before, limits, kin, pad_gap_m=pad_gap_m)
     if not report.ok:
         raise PlanError(f"{name}: trajectory rejected: {report}", segment=name, reasons=report.reasons)
     return PlannedSegment(name, traj, report, gripper_after)
@@ -333,6 +336,27 @@ def _retreat(kin: Kinematics, q_drop: np.ndarray, drop_pose: Pose, limits: Limit
     return concatenate([turn, up], "retreat")
 
 
+def _lift(kin: Kinematics, q_start: np.ndarray, grasp_pose: Pose, limits: Limits, lift_height: float,
+          pregrasp_height: float, cartesian_steps: int) -> tuple[Trajectory, np.ndarray]:
+    """Back out along the approach by lift_height. Where a tilted (leaning) approach's line leaves the arm's
+    reach that far out, back out along it only as far as the pre-grasp (the arm came in that way), then
+    straight up until the grasp point is lift_height above the grasp."""
+    try:
+        return plan_cartesian(kin, q_start, offset_along_approach(grasp_pose, -lift_height), limits, "lift",
+                              cartesian_steps)
+    except PlanError as straight:
+        out = offset_along_approach(grasp_pose, -min(pregrasp_height, lift_height))
+        rise = grasp_pose.position[2] + lift_height - out.position[2]
+        if grasp_pose.matrix()[2, 2] < -LIFT_TILT_COS or rise <= 0:  # straight down: no other way out
+            raise
+        try:
+            along, q_out = plan_cartesian(kin, q_start, out, limits, "lift", cartesian_steps)
+            up, q_up = plan_cartesian(kin, q_out, offset_vertical(out, rise), limits, "lift", cartesian_steps)
+        except PlanError:
+            raise straight from None
+        return concatenate([along, up], "lift"), q_up
+
+
 def _ik_or_raise(kin: Kinematics, pose: Pose, q_seed: np.ndarray, segment: str, waypoint: str) -> np.ndarray:
     res = kin.ik(pose.matrix(), q_seed)
     if not res.ok:
@@ -354,6 +378,7 @@ def plan_pick(
     symmetric: bool = True,
     probe_height: float = 0.0,
     shake_off_rad: float = 0.0,
+    opening_m: float | None = None,
 ) -> PickPlan:
     """Plan to_pregrasp, approach, lift, transfer, retreat (see the module docstring); every segment
     validated against the end of the one before. With probe_height > 0 the lift's first probe_height is a
@@ -362,16 +387,20 @@ def plan_pick(
     be turned by π about their approach (same parallel-jaw grasp) to spare the wrist a half turn.
     cartesian_steps is the first number of IK points tried on each straight line (see plan_cartesian).
     shake_off_rad > 0: the retreat starts with the open hand turned by this angle about its approach.
+    opening_m: the gap the hand is pre-shaped to for the approach (and at most holds the object at until
+    the release), for the fingertip rule of every segment before the retreat; the full opening when not
+    given. The retreat starts from the fully opened hand.
     Raises PlanError naming the segment and waypoint at fault."""
     q_current = np.asarray(q_current, dtype=float)
     if symmetric:
         grasp_pose = prefer_symmetric(grasp_pose, q_current, kin)
     pregrasp = offset_along_approach(grasp_pose, -pregrasp_height)
     q_pre = _ik_or_raise(kin, pregrasp, q_current, "to_pregrasp", "pregrasp")
-    segments = [_checked("to_pregrasp", plan_segment(q_current, q_pre, limits, "to_pregrasp"), q_current, limits, kin)]
+    segments = [_checked("to_pregrasp", plan_segment(q_current, q_pre, limits, "to_pregrasp"), q_current, limits, kin,
+                          pad_gap_m=opening_m)]
 
     traj, q_grasp = plan_cartesian(kin, q_pre, grasp_pose, limits, "approach", cartesian_steps)
-    segments.append(_checked("approach", traj, q_pre, limits, kin, gripper_after="close"))
+    segments.append(_checked("approach", traj, q_pre, limits, kin, gripper_after="close", pad_gap_m=opening_m))
 
     branches = []
     q_lift_start = q_grasp
@@ -381,19 +410,19 @@ def plan_pick(
                             segment="test_lift")
         traj, q_lift_start = plan_cartesian(kin, q_grasp, offset_along_approach(grasp_pose, -probe_height), limits,
                                             "test_lift", cartesian_steps)
-        segments.append(_checked("test_lift", traj, q_grasp, limits, kin))
+        segments.append(_checked("test_lift", traj, q_grasp, limits, kin, pad_gap_m=opening_m))
         traj, _ = plan_cartesian(kin, q_lift_start, grasp_pose, limits, "set_down", cartesian_steps)
-        branches.append(_checked("set_down", traj, q_lift_start, limits, kin, gripper_after="open"))
+        branches.append(_checked("set_down", traj, q_lift_start, limits, kin, gripper_after="open",
+                                 pad_gap_m=opening_m))
 
-    traj, q_lift = plan_cartesian(kin, q_lift_start, offset_along_approach(grasp_pose, -lift_height), limits, "lift",
-                                  cartesian_steps)
-    segments.append(_checked("lift", traj, q_lift_start, limits, kin))
+    traj, q_lift = _lift(kin, q_lift_start, grasp_pose, limits, lift_height, pregrasp_height, cartesian_steps)
+    segments.append(_checked("lift", traj, q_lift_start, limits, kin, pad_gap_m=opening_m))
 
     if symmetric:
         drop_pose = prefer_symmetric(drop_pose, q_lift, kin)
     q_drop = _ik_or_raise(kin, drop_pose, q_lift, "transfer", "drop")
     segments.append(_checked("transfer", plan_segment(q_lift, q_drop, limits, "transfer"), q_lift, limits, kin,
-                             gripper_after="open"))
+                             gripper_after="open", pad_gap_m=opening_m))
 
     segments.append(_checked("retreat", _retreat(kin, q_drop, drop_pose, limits, retreat_height, shake_off_rad,
                                                  cartesian_steps), q_drop, limits, kin))

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robot.gripper_geometry import KG2
 from robot.kinematics import FINGERTIP_BEYOND_EE_M, OPEN_PAD_OUTER_X_M, PAD_HALF_WIDTH_M, Kinematics
 from robot.limits import Limits
 from robot.types import Trajectory
@@ -72,8 +73,11 @@ def validate(
     limits: Limits,
     kinematics: Kinematics,
     v_current: np.ndarray | None = None,
+    pad_gap_m: float | None = None,
 ) -> ValidationReport:
-    """Check traj against every rule; v_current defaults to rest (zero velocity)."""
+    """Check traj against every rule; v_current defaults to rest (zero velocity). pad_gap_m: the widest the
+    pads are apart while it runs (the hand pre-shaped to a grasp's opening), for the fingertip rule; the
+    hand's full opening when not given."""
     out = _Collector()
     names = kinematics.joint_names
     dof = kinematics.dof
@@ -152,11 +156,12 @@ def validate(
         j = int(np.argmax(np.abs(v[-1])))
         out.add("end_at_rest", f"last sample of {names[j]} still moves at {v[-1, j]:.4f} rad/s")
 
-    _check_cartesian(q, t, limits, kinematics, out)
+    _check_cartesian(q, t, limits, kinematics, out, pad_gap_m)
     return out.report()
 
 
-def _check_cartesian(q: np.ndarray, t: np.ndarray, limits: Limits, kinematics: Kinematics, out: _Collector) -> None:
+def _check_cartesian(q: np.ndarray, t: np.ndarray, limits: Limits, kinematics: Kinematics, out: _Collector,
+                     pad_gap_m: float | None = None) -> None:
     frames = kinematics.frames_batch(q)  # (n, dof + 1, 4, 4)
     ee = frames[:, -1]
     ee_p = ee[:, :3, 3]
@@ -185,9 +190,10 @@ def _check_cartesian(q: np.ndarray, t: np.ndarray, limits: Limits, kinematics: K
                 f"{limits.min_ee_height} m above the table")
 
     # Lowest corner of the open pads: ±outer x, ±half width y, the tip along +z (approach).
+    outer_x = OPEN_PAD_OUTER_X_M if pad_gap_m is None else min(pad_gap_m, KG2.max_opening_m) / 2 + KG2.pad_thickness_m
     rx, ry, rz = ee[:, :3, 0], ee[:, :3, 1], ee[:, :3, 2]
     tip_z = (ee_p[:, 2] + FINGERTIP_BEYOND_EE_M * rz[:, 2]
-             - OPEN_PAD_OUTER_X_M * np.abs(rx[:, 2]) - PAD_HALF_WIDTH_M * np.abs(ry[:, 2]))
+             - outer_x * np.abs(rx[:, 2]) - PAD_HALF_WIDTH_M * np.abs(ry[:, 2]))
     bad = tip_z < limits.min_fingertip_height - _ABS_TOL
     if bad.any():
         i = int(np.argmax(bad))

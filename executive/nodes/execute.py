@@ -41,7 +41,8 @@ class ExecuteTrajectory(Node):
                 self.feedback_message = str(e)
                 return Status.FAILURE
             state = arm.joint_state()
-            report = validate(seg.trajectory, state.position, ctx.limits, ctx.kinematics, state.velocity)
+            report = validate(seg.trajectory, state.position, ctx.limits, ctx.kinematics, state.velocity,
+                              pad_gap_m=ctx.hand_gap_m)
             if not report.ok:
                 self.feedback_message = f"rejected: {report}"
                 ctx.events.emit("rejected", segment=name, reasons=report.reasons)

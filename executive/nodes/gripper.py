@@ -65,3 +65,4 @@ class Release(_HandMotion):
         opening = self.get_input("opening")
         full = opening >= KG2.max_opening_m
         self.context.backend.gripper.open(None if full else opening)
+        self.context.hand_gap_m = KG2.max_opening_m if full else max(0.0, opening)

@@ -13,6 +13,7 @@ from py_trees.common import Status
 
 from executive.bt import InputPort, Node, OutputPort
 from robot.grasp_pose import top_down_grasp
+from robot.gripper_geometry import KG2
 from robot.planning import PickPlan, PlanError, PlannedSegment, concatenate, plan_back_out, plan_pick, plan_segment
 from robot.types import Pose
 from robot.validation import validate
@@ -62,7 +63,9 @@ class PlanPick(Node):
     )
     PORTS = (
         InputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
-        InputPort("opening", float, default=0.085, description="finger opening needed (m); informs the log"),
+        InputPort("opening", float, default=0.085,
+                  description="the gap the hand is pre-shaped to for the approach (m): the fingertips are checked "
+                              "against the table at it"),
         InputPort("pregrasp_height", float, default=0.10, description="pre-grasp distance above the grasp (m)"),
         InputPort("lift_height", float, default=0.15, description="lift after closing (m)"),
         InputPort("probe_height", float, default=0.0,
@@ -78,6 +81,9 @@ class PlanPick(Node):
     @classmethod
     def check_ports(cls, values: dict, children: int) -> list[str]:
         problems = []
+        opening = values.get("opening", KG2.max_opening_m)
+        if isinstance(opening, float) and not 0.0 < opening <= KG2.max_opening_m:
+            problems.append(f"port 'opening': expected metres in (0, {KG2.max_opening_m}], got {opening}")
         probe = values.get("probe_height", 0.0)
         if isinstance(probe, float) and not 0.0 <= probe <= 0.05:
             problems.append(f"port 'probe_height': expected metres in [0, 0.05], got {probe}")
@@ -101,6 +107,7 @@ class PlanPick(Node):
                 lift_height=self.get_input("lift_height"),
                 probe_height=self.get_input("probe_height"),
                 shake_off_rad=float(np.deg2rad(self.get_input("shake_off"))),
+                opening_m=self.get_input("opening"),
             )
             last = plan.segments[-1].trajectory.positions[-1]
             plan.segments.append(observe_segment(ctx, last, "to_observe"))

@@ -80,6 +80,27 @@ def test_a_leaning_book_is_grasped_down_its_top_face_normal_and_across_its_faces
     assert 0.05 <= g.opening_m <= 0.085
 
 
+def test_a_box_leaning_low_on_the_table_is_held_by_pads_reaching_less_far_down_its_faces():
+    # Leaning 37° with its face's middle 38 mm above the table, the downhill pad cannot reach the full
+    # 15 mm down the face and keep clear of the table (the wedge under the overhanging face): the pads go
+    # as far down as the table allows, at least 10 mm. Lower still, nothing fits.
+    lean = np.radians(37.0)
+    normal = np.array([np.sin(lean), 0.0, np.cos(lean)])
+    g = grasp_pose_from_rect(_rect_at(0.0, -0.5, 0.038, 0.07), _frame_with_heights(_leaning_book(37.0, mid_z=0.038)),
+                             lean_max_deg=40.0)
+    assert g.ok, g.reason
+    assert approach_direction(g.pose) @ -normal > np.cos(np.radians(3.0))
+    down_the_faces = (np.array([0.0, -0.5, 0.038]) - np.asarray(g.center)) @ normal + 0.012
+    assert 0.010 - 1e-6 <= down_the_faces < 0.015
+    assert f"pads {down_the_faces * 1000:.0f} mm down the faces" in g.reason
+    high = grasp_pose_from_rect(_rect_at(0.0, -0.5, 0.05, 0.07), _frame_with_heights(_leaning_book(37.0, mid_z=0.05)),
+                                lean_max_deg=40.0)
+    assert high.ok and "down the faces" not in high.reason, high.reason  # the full overlap where it fits
+    low = grasp_pose_from_rect(_rect_at(0.0, -0.5, 0.034, 0.07), _frame_with_heights(_leaning_book(37.0, mid_z=0.034)),
+                               lean_max_deg=40.0)
+    assert not low.ok and "no leaning grasp fits" in low.reason
+
+
 def test_without_lean_the_book_is_grasped_straight_down():
     g = grasp_pose_from_rect(_rect_at(0.0, -0.5, 0.06, 0.08), _frame_with_heights(_leaning_book(30.0)))
     assert g.lean_deg is None

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from robot.grasp_pose import approach_direction, leaning_grasp, tilted_grasp, top_down_grasp
+from robot.grasp_pose import approach_direction, leaning_grasp, offset_along_approach, tilted_grasp, top_down_grasp
 from robot.kinematics import HOME_Q, OBSERVE_Q, Kinematics
 from robot.limits import load_limits
 from robot.planning import (
@@ -180,6 +180,28 @@ def test_approach_and_lift_follow_straight_lines(kin, limits):
         assert np.all(np.diff(along) >= -1e-9)  # never moves backwards along the line
         # the hand keeps pointing down along the whole line
         assert np.degrees(np.arccos(np.clip(-frames[:, 2, 2], -1, 1))).max() < 0.5
+
+
+def test_a_leaning_grasp_out_of_reach_along_its_approach_lifts_out_to_the_pregrasp_then_straight_up(kin, limits):
+    grasp = leaning_grasp([0.06, -0.58, 0.06], 0.8, -0.5)
+    plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, opening_m=0.06)
+    with pytest.raises(PlanError, match="lift"):  # 15 cm out along the tilted approach: beyond the arm
+        plan_cartesian(kin, plan.q_grasp, offset_along_approach(grasp, -0.15), limits, "lift")
+    pts = kin.frames_batch(plan["lift"].trajectory.positions)[:, -1, :3, 3]
+    pregrasp = offset_along_approach(grasp, -0.10).position
+    # it passes the pre-grasp, and ends straight above it with the grasp point 15 cm above the grasp
+    assert np.linalg.norm(pts - pregrasp, axis=1).min() < 0.002
+    assert np.allclose(pts[-1, :2], pregrasp[:2], atol=0.002)
+    assert pts[-1, 2] == pytest.approx(grasp.position[2] + 0.15, abs=0.002)
+
+
+def test_the_pads_are_checked_against_the_table_at_the_gap_the_hand_is_pre_shaped_to(kin, limits):
+    # Leaning 37° with the grasp point 40 mm up: fully open, the downhill pad would reach into the table.
+    grasp = leaning_grasp([0.0, -0.45, 0.040], -math.pi / 2, math.radians(37.0))
+    with pytest.raises(PlanError, match="fingertip_height"):
+        plan_pick(kin, OBSERVE_Q, grasp, DROP, limits)
+    plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, opening_m=0.060)
+    assert plan["approach"].report.ok
 
 
 def test_cartesian_refines_until_straight(kin, limits):

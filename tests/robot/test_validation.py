@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from robot.grasp_pose import top_down_grasp
+from robot.grasp_pose import leaning_grasp, top_down_grasp
 from robot.kinematics import FINGERTIP_BEYOND_EE_M, HOME_Q, OBSERVE_Q, Kinematics
 from robot.limits import DEFAULT_LIMITS, LimitsError, load_limits
 from robot.planning import plan_segment
@@ -136,6 +136,16 @@ def test_height_rules(kin, limits):
     side[:3, 3] = [0.0, -0.6, 0.04]
     wrist_low = _ik(kin, side)  # the hand lies flat: wrist 4 cm above the table
     assert _fired(_hold(wrist_low), kin, limits, q_current=wrist_low) == ["wrist_height"]
+
+
+def test_the_fingertip_rule_checks_the_pads_at_the_gap_the_hand_is_pre_shaped_to(kin, limits):
+    # A hand leaning 37° with its grasp point 38 mm above the table: its downhill pad's outer corner is
+    # 4 mm into the table with the hand fully open (85 mm), 3 mm above it pre-shaped to a 60 mm gap.
+    q = _ik(kin, leaning_grasp([0.0, -0.5, 0.038], 0.0, np.radians(37.0)).matrix())
+    assert _fired(_hold(q), kin, limits, q_current=q) == ["fingertip_height"]
+    report = validate(_hold(q), q, limits, kin, pad_gap_m=0.060)
+    assert report.ok, report.reasons
+    assert not validate(_hold(q), q, limits, kin, pad_gap_m=0.085).ok
 
 
 def test_limits_file_errors_name_the_field(tmp_path):

@@ -15,6 +15,7 @@ from executive.nodes import (
     IsPileCleared,
     PlanPick,
     PlanToObserve,
+    Release,
     SelectGrasp,
     SelectRandom,
     SelectTarget,
@@ -299,6 +300,36 @@ def test_plan_then_execute_runs_until_the_arm_arrives_and_rejects_a_stale_plan()
     )
     assert _tick(lift) == Status.FAILURE and "start_continuity" in lift.feedback_message
     assert len(ctx.backend.arm.executed) == executed
+
+
+def _run_segment(ctx, bb, segment: str) -> ExecuteTrajectory:
+    ex = instantiate_node(ExecuteTrajectory, {"plan": "{plan}", "segment": segment}, context=ctx,
+                          clock=ctx.backend.clock, blackboard=bb)
+    ticks = 0
+    while _tick(ex) == Status.RUNNING and ticks < 4000:
+        ctx.backend.clock.advance(0.05)
+        ticks += 1
+    return ex
+
+
+def test_a_low_leaning_approach_runs_only_with_the_hand_pre_shaped_to_the_planned_opening():
+    from robot.grasp_pose import leaning_grasp
+
+    # Fully open, the downhill pad of this grasp would reach into the table; at 60 mm it clears it.
+    ctx = context()
+    pose = leaning_grasp((0.0, -0.45, 0.040), -np.pi / 2, np.radians(37.0))
+    plan_node, bb = _node(PlanPick, {"grasp_pose": "{pose}", "opening": "0.06", "plan": "{plan}"}, ctx, pose=pose)
+    assert _tick(plan_node) == Status.SUCCESS, plan_node.feedback_message
+    assert _run_segment(ctx, bb, "to_pregrasp").status == Status.SUCCESS
+    executed = len(ctx.backend.arm.executed)
+    refused = _run_segment(ctx, bb, "approach")  # the hand was never pre-shaped: taken as fully open
+    assert refused.status == Status.FAILURE and "fingertip_height" in refused.feedback_message
+    assert len(ctx.backend.arm.executed) == executed  # nothing moved
+    pre_shape, _ = _node(Release, {"opening": "0.06"}, ctx)
+    _tick(pre_shape)
+    assert ctx.hand_gap_m == pytest.approx(0.06)
+    assert _run_segment(ctx, bb, "approach").status == Status.SUCCESS
+    assert PlanPick.check_ports({"opening": 0.0}, 0) == ["port 'opening': expected metres in (0, 0.085], got 0.0"]
 
 
 def test_plan_pick_shake_off_turns_the_wrist_in_the_retreat_and_checks_its_range():
