@@ -122,7 +122,7 @@
     </Action>
     <Action ID="PlanPick">
       <input_port name="grasp_pose" type="Pose">end-effector pose at the grasp</input_port>
-      <input_port name="opening" type="float" default="0.085">finger opening needed (m); informs the log</input_port>
+      <input_port name="opening" type="float" default="0.085">the gap the hand is pre-shaped to for the approach (m): the fingertips are checked against the table at it</input_port>
       <input_port name="pregrasp_height" type="float" default="0.1">pre-grasp distance above the grasp (m)</input_port>
       <input_port name="lift_height" type="float" default="0.15">lift after closing (m)</input_port>
       <input_port name="probe_height" type="float" default="0.0">test lift: the lift's first this-many metres as segment test_lift, with the branch set_down back to the grasp (for VerifyLiftedAlone); 0: none</input_port>
