@@ -39,12 +39,14 @@
     </RetryUntilSuccessful>
   </BehaviorTree>
 
-  <!-- Try up to 3 uncovered objects, and up to 3 grasps on each, until one plans. -->
+  <!-- Try up to 3 uncovered objects, and up to 8 grasps on each, until one plans. Every ground-truth
+       rectangle is a grasp of its object, so an object is given up only when none of them fits (the three
+       nearest its centre can all be hemmed in: a bar lying along a mug under the palm). -->
   <BehaviorTree ID="PlanSecurePick">
     <RetryUntilSuccessful name="NextTarget" num_attempts="3">
       <Sequence>
         <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.5"/>
-        <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
+        <RetryUntilSuccessful name="NextGrasp" num_attempts="8">
           <Sequence>
             <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}"/>
             <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" shifts="0.01;0.02" square="20"/>
