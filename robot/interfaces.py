@@ -33,6 +33,11 @@ class Arm(Protocol):
 
 @runtime_checkable
 class Gripper(Protocol):
+    # True when open(width_m) leaves the pads no wider apart than width_m (the twin's prismatic fingers), so
+    # a trajectory may be checked against the table with the pads at that gap; False leaves every check at
+    # the full opening (an uncalibrated map from gap to finger units).
+    pre_shape_exact: bool
+
     def open(self, width_m: float | None = None) -> None:
         """Open fully, or to a gap of width_m between the pads (pre-shaping for a grasp in clutter)."""
 

@@ -495,6 +495,8 @@ class KinovaGen2Gripper:
     `squeeze_units_per_newton` is an uncalibrated default: calibrate it on the real hand.
     """
 
+    pre_shape_exact = False  # open(width_m) maps the gap onto finger units uncalibrated (see open)
+
     def __init__(
         self,
         sdk: KinovaSDK,

@@ -160,6 +160,8 @@ class TwinGripper:
     under the arm's accelerations until one finger reaches its open stop and the object slips out.
     """
 
+    pre_shape_exact = True  # prismatic fingers driven to exactly the commanded gap
+
     def __init__(self, world: World, clock: SimClock, friction: float = 1.2) -> None:
         self.world = world
         jm = _joint_map(world)

@@ -65,4 +65,5 @@ class Release(_HandMotion):
         opening = self.get_input("opening")
         full = opening >= KG2.max_opening_m
         self.context.backend.gripper.open(None if full else opening)
-        self.context.hand_gap_m = KG2.max_opening_m if full else max(0.0, opening)
+        exact = getattr(self.context.backend.gripper, "pre_shape_exact", False)
+        self.context.hand_gap_m = max(0.0, opening) if exact and not full else KG2.max_opening_m

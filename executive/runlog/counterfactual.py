@@ -62,6 +62,8 @@ class _ReplayArm:
 
 
 class _ReplayGripper:
+    pre_shape_exact = False
+
     def open(self, width_m: float | None = None) -> None:
         raise ReplayStop("gripper")
 

@@ -98,6 +98,8 @@ class FakeArm:
 
 
 class FakeGripper:
+    pre_shape_exact = True
+
     def __init__(self, width_held: float = 0.0) -> None:
         self.closed, self.width_held = False, width_held
         self.opened_to: float | None = None

@@ -329,6 +329,11 @@ def test_a_low_leaning_approach_runs_only_with_the_hand_pre_shaped_to_the_planne
     _tick(pre_shape)
     assert ctx.hand_gap_m == pytest.approx(0.06)
     assert _run_segment(ctx, bb, "approach").status == Status.SUCCESS
+    # A hand whose gap is not exactly what open() was given (the KG-2's uncalibrated finger map) is taken
+    # as fully open whatever the pre-shape.
+    ctx.backend.gripper.pre_shape_exact = False
+    _tick(_node(Release, {"opening": "0.06"}, ctx)[0])
+    assert ctx.hand_gap_m == pytest.approx(0.085)
     assert PlanPick.check_ports({"opening": 0.0}, 0) == ["port 'opening': expected metres in (0, 0.085], got 0.0"]
 
 
