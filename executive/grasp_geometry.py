@@ -396,7 +396,8 @@ def _leaning(top, axis, lean, cloud, gripper) -> GraspPose3D:
     body = _body_floor(local[:, 0] - shift, local[:, 1], -local[:, 2], gripper)
     last = None
     # The full overlap at any opening first; only where none fits, pads LEAN_MIN_PAD_OVERLAP_M down the faces.
-    for overlap in (gripper.min_pad_overlap_m, min(LEAN_MIN_PAD_OVERLAP_M, gripper.min_pad_overlap_m)):
+    full = gripper.min_pad_overlap_m
+    for overlap in (full,) if full <= LEAN_MIN_PAD_OVERLAP_M else (full, LEAN_MIN_PAD_OVERLAP_M):
         for o in np.arange(TURN_MIN_OPENING_M, gripper.max_opening_m + 1e-9, WIDEN_STEP_M):
             # The table's height in this frame where it is highest under a finger (the downhill finger's far edge).
             reach = o / 2 + gripper.pad_thickness_m
@@ -406,7 +407,7 @@ def _leaning(top, axis, lean, cloud, gripper) -> GraspPose3D:
             if fit.ok:
                 center = top - fit.center[2] * hand[:, 2]
                 reach_m = gripper.pad_below_ee_m - fit.center[2]  # how far down the faces the pads reach
-                how = "" if overlap == gripper.min_pad_overlap_m else f", pads {reach_m * 1000:.0f} mm down the faces"
+                how = "" if overlap == full else f", pads {reach_m * 1000:.0f} mm down the faces"
                 return GraspPose3D(
                     True,
                     f"leaning {deg:.0f}° with the surface, opening {o * 1000:.0f} mm{how}",
@@ -418,7 +419,7 @@ def _leaning(top, axis, lean, cloud, gripper) -> GraspPose3D:
                     fit.floor_z,
                     lean_deg=deg,
                 )
-            if overlap == gripper.min_pad_overlap_m:
+            if overlap == full:
                 last = fit  # the full overlap's reason is the one to report
     return GraspPose3D(False, f"the surface leans {abs(deg):.0f}° along the closing axis and no leaning grasp fits "
                               f"({last.reason if last else 'no opening'})")
