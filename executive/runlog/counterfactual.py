@@ -5,7 +5,10 @@ tree is ticked against a replay backend: its camera returns the logged frame, it
 the logged detections, adjacency and grasp rectangles, and its arm reports the logged joint state.
 The tree's decision nodes (target and grasp selection, grasp pose, planning) run for real; the
 first command that would touch the robot (a trajectory, the gripper) or a second capture ends the
-point. The new decisions are compared with the logged ones, point by point.
+point. The new decisions are compared with the logged ones, point by point. What a tree remembers from
+one round to the next on its blackboard (`CARRIED_KEYS`: the objects a test lift set back) is restored
+from the log's blackboard activity before each point, so a point re-decides with the memory it was first
+decided with.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ from perception.types import GraspRect, StackGraph
 from robot.types import JointState, RGBDFrame, Trajectory
 
 MAX_TICKS_PER_POINT = 200
+# Blackboard entries the shipped trees carry across rounds (everything else is per frame or per round).
+CARRIED_KEYS = ("set_back",)
 
 
 class ReplayStop(Exception):
@@ -39,6 +44,7 @@ class DecisionPoint:
     perception: PerceptionRecord
     decisions: list[DecisionRecord]
     joint_positions: np.ndarray
+    memory: dict[str, Any] = field(default_factory=dict)  # CARRIED_KEYS' logged values as the point decided
 
 
 class _ReplayArm:
@@ -114,7 +120,10 @@ def decision_points(log: RunLog) -> list[DecisionPoint]:
         if not ds:
             continue
         q = _joints_at(joints, p.stamp_ns)
-        points.append(DecisionPoint(p, ds, q))
+        # Up to and including the perception's tick: the previous round's last node may clear the memory in
+        # that same tick (VerifyRemoved), and the decisions' own reads of it are the value they saw.
+        seen = log.blackboard_at(p.tick)
+        points.append(DecisionPoint(p, ds, q, {k: seen[k] for k in CARRIED_KEYS if k in seen}))
     return points
 
 
@@ -152,6 +161,8 @@ def redecide(tree_path: Path, point: DecisionPoint) -> list[dict]:
     made: list[dict] = []
     ctx.events.subscribe(lambda event, data: made.append(data) if event == "decision" else None)
     tree = load_tree(str(tree_path), default_registry(), ctx, clock)
+    for key, value in point.memory.items():
+        tree.blackboard.root.set(key, value)
     tree.setup()
     try:
         for _ in range(MAX_TICKS_PER_POINT):
