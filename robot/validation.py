@@ -14,7 +14,8 @@ the report is ok. Rules (the `rules` list of the report names the ones that fire
   end_at_rest         the last sample's velocity is zero
   workspace           end effector and wrist inside the workspace box
   ee_height           grasp point above the table by min_ee_height
-  fingertip_height    the open finger pads' lowest corner above min_fingertip_height
+  fingertip_height    the open finger pads' lowest corner above min_fingertip_height (pads at the gap the hand
+                      is pre-shaped to when the caller gives it, fully open otherwise)
   wrist_height        elbow and wrist joints (links 3–6) above min_wrist_height
 """
 
