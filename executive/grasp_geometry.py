@@ -406,8 +406,8 @@ def _leaning(top, axis, lean, cloud, gripper) -> GraspPose3D:
                        overlap)
             if fit.ok:
                 center = top - fit.center[2] * hand[:, 2]
-                reach_m = gripper.pad_below_ee_m - fit.center[2]  # how far down the faces the pads reach
-                how = "" if overlap == full else f", pads {reach_m * 1000:.0f} mm down the faces"
+                down_m = gripper.pad_below_ee_m - fit.center[2]  # how far down the faces the pads reach
+                how = "" if overlap == full else f", pads {down_m * 1000:.0f} mm down the faces"
                 return GraspPose3D(
                     True,
                     f"leaning {deg:.0f}° with the surface, opening {o * 1000:.0f} mm{how}",

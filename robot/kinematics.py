@@ -38,10 +38,10 @@ DEFAULT_URDF = Path(__file__).resolve().parent / "description" / "j2n6s200.urdf"
 EE_LINK = "j2n6s200_end_effector"
 
 # Finger pad geometry (mirrors the URDF, see robot/gripper_geometry.py): how far the pads reach beyond
-# the grasp point along +z, half the pad width along y, the outer face of an open pad along x.
+# the grasp point along +z, half the pad width along y (an open pad's outer face along x depends on the gap:
+# robot.validation).
 FINGERTIP_BEYOND_EE_M = KG2.pad_below_ee_m
 PAD_HALF_WIDTH_M = KG2.pad_width_m / 2
-OPEN_PAD_OUTER_X_M = KG2.max_opening_m / 2 + KG2.pad_thickness_m
 
 # Kinova's "Home" (the arm's MoveHome position): end effector near (0.21, −0.26, 0.51) m.
 HOME_Q = np.array([4.8047, 2.9248, 1.002, 4.2032, 1.4458, 1.3233])

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robot.gripper_geometry import KG2
-from robot.kinematics import FINGERTIP_BEYOND_EE_M, OPEN_PAD_OUTER_X_M, PAD_HALF_WIDTH_M, Kinematics
+from robot.kinematics import FINGERTIP_BEYOND_EE_M, PAD_HALF_WIDTH_M, Kinematics
 from robot.limits import Limits
 from robot.types import Trajectory
 
@@ -191,7 +191,8 @@ def _check_cartesian(q: np.ndarray, t: np.ndarray, limits: Limits, kinematics: K
                 f"{limits.min_ee_height} m above the table")
 
     # Lowest corner of the open pads: ±outer x, ±half width y, the tip along +z (approach).
-    outer_x = OPEN_PAD_OUTER_X_M if pad_gap_m is None else min(pad_gap_m, KG2.max_opening_m) / 2 + KG2.pad_thickness_m
+    gap = KG2.max_opening_m if pad_gap_m is None else min(pad_gap_m, KG2.max_opening_m)
+    outer_x = gap / 2 + KG2.pad_thickness_m
     rx, ry, rz = ee[:, :3, 0], ee[:, :3, 1], ee[:, :3, 2]
     tip_z = (ee_p[:, 2] + FINGERTIP_BEYOND_EE_M * rz[:, 2]
              - outer_x * np.abs(rx[:, 2]) - PAD_HALF_WIDTH_M * np.abs(ry[:, 2]))

@@ -113,6 +113,7 @@ def decision_points(log: RunLog) -> list[DecisionPoint]:
     """Perceptions followed by decisions, each with the decisions made on it and the arm's state."""
     perceptions = sorted(log.perceptions, key=lambda p: p.stamp_ns)
     joints = [(m.log_time_ns, m.data) for m in log.topic("/robot/joint_states")]
+    memories = _carried_memories(log, [p.tick for p in perceptions])
     points = []
     for k, p in enumerate(perceptions):
         end = perceptions[k + 1].stamp_ns if k + 1 < len(perceptions) else None
@@ -120,11 +121,29 @@ def decision_points(log: RunLog) -> list[DecisionPoint]:
         if not ds:
             continue
         q = _joints_at(joints, p.stamp_ns)
-        # Up to and including the perception's tick: the previous round's last node may clear the memory in
-        # that same tick (VerifyRemoved), and the decisions' own reads of it are the value they saw.
-        seen = log.blackboard_at(p.tick)
-        points.append(DecisionPoint(p, ds, q, {k: seen[k] for k in CARRIED_KEYS if k in seen}))
+        points.append(DecisionPoint(p, ds, q, memories[p.tick]))
     return points
+
+
+def _carried_memories(log: RunLog, ticks: list[int]) -> dict[int, dict[str, Any]]:
+    """For each of the (sorted) ticks, CARRIED_KEYS' latest logged values up to and including it, in one pass
+    over the log: the previous round's last node may clear the memory in that same tick (VerifyRemoved), and
+    the decisions' own reads of it are the value they saw."""
+    memories: dict[int, dict[str, Any]] = {}
+    values: dict[str, Any] = {}
+    pending = iter(ticks)
+    due = next(pending, None)
+    for t in log.ticks:
+        while due is not None and t.tick > due:
+            memories[due] = dict(values)
+            due = next(pending, None)
+        if due is None:
+            break
+        values.update((e["key"], e["value"]) for e in t.blackboard if e["key"] in CARRIED_KEYS)
+    while due is not None:
+        memories[due] = dict(values)
+        due = next(pending, None)
+    return memories
 
 
 def _joints_at(joints: list[tuple[int, Any]], stamp_ns: int) -> np.ndarray:
