@@ -112,7 +112,8 @@ class RunRecorder:
                 opening_m=float(data["opening_m"]),
             )
         elif event == "segment_started":
-            if data["segment"] == "approach":
+            # A pick starts when the arm sets off for the pre-grasp: the way in can knock a neighbour too.
+            if data["segment"] == "to_pregrasp":
                 self.picks += 1
                 self._pick = dict(self._grasp)
                 if self.monitor is not None:

@@ -8,7 +8,8 @@ by robot.validation.
 
 `plan_pick` turns a grasp pose and a drop pose into named, individually validated segments:
 
-  to_pregrasp  joint move from the current configuration to the pre-grasp pose (backed off along the approach)
+  to_pregrasp  joint move from the current configuration to the pre-grasp pose (backed off along the approach);
+               with transit_z, to straight above it first where it is lower, then straight down
   approach     straight line along the approach down to the grasp pose       → executive CLOSES the gripper
   test_lift    (only with probe_height > 0) the first probe_height of the lift, so the executive can look
                whether anything else rose with the object before it commits (executive/lift_check.py)
@@ -43,7 +44,7 @@ from robot.grasp_pose import offset_along_approach, offset_vertical, prefer_symm
 from robot.kinematics import Kinematics, rotation_error
 from robot.limits import Limits
 from robot.types import Pose, Trajectory
-from robot.validation import ValidationReport, validate
+from robot.validation import ValidationReport, pad_tip_heights, validate
 
 # MoveIt's policy for a failing Ruckig segment: stretch it by 1.1× at a time, up to 10×.
 _STRETCH_STEP = 1.1
@@ -357,6 +358,25 @@ def _lift(kin: Kinematics, q_start: np.ndarray, grasp_pose: Pose, limits: Limits
         return concatenate([along, up], "lift"), q_up
 
 
+def _to_pregrasp(kin: Kinematics, q_current: np.ndarray, pregrasp: Pose, limits: Limits, transit_z: float | None,
+                 opening_m: float | None, cartesian_steps: int) -> tuple[Trajectory, np.ndarray]:
+    """The joint move to the pre-grasp; where the pads there would be below transit_z, to the point straight
+    above it with the pads at transit_z, and then straight down.
+
+    Why: a joint move sweeps the hand sideways into the pre-grasp, its pads 10 cm above the grasp. Beside a
+    can on pile 3,300,043 stood a book 12 cm tall: the finger caught its top on the way in and dragged it
+    5 cm (nineteenth session), before the approach had even begun. Coming down from above, the hand enters
+    the space over the grasp the way the approach goes on, through the column ComputeGraspPose checked."""
+    rise = 0.0 if transit_z is None else transit_z - float(pad_tip_heights(pregrasp.matrix(), opening_m))
+    if rise <= 0:
+        q_pre = _ik_or_raise(kin, pregrasp, q_current, "to_pregrasp", "pregrasp")
+        return plan_segment(q_current, q_pre, limits, "to_pregrasp"), q_pre
+    above = offset_vertical(pregrasp, rise)
+    q_above = _ik_or_raise(kin, above, q_current, "to_pregrasp", "above the pre-grasp")
+    down, q_pre = plan_cartesian(kin, q_above, pregrasp, limits, "to_pregrasp", cartesian_steps)
+    return concatenate([plan_segment(q_current, q_above, limits, "to_pregrasp"), down], "to_pregrasp"), q_pre
+
+
 def _ik_or_raise(kin: Kinematics, pose: Pose, q_seed: np.ndarray, segment: str, waypoint: str) -> np.ndarray:
     res = kin.ik(pose.matrix(), q_seed)
     if not res.ok:
@@ -379,6 +399,7 @@ def plan_pick(
     probe_height: float = 0.0,
     shake_off_rad: float = 0.0,
     opening_m: float | None = None,
+    transit_z: float | None = None,
 ) -> PickPlan:
     """Plan to_pregrasp, approach, lift, transfer, retreat (see the module docstring); every segment
     validated against the end of the one before. With probe_height > 0 the lift's first probe_height is a
@@ -390,14 +411,15 @@ def plan_pick(
     opening_m: the gap the hand is pre-shaped to for the approach (and at most holds the object at until
     the release), for the fingertip rule of every segment before the retreat; the full opening when not
     given. The retreat starts from the fully opened hand.
+    transit_z: the height the pads' lowest corner keeps until the hand is above the pre-grasp (see
+    `_to_pregrasp`); None: a plain joint move.
     Raises PlanError naming the segment and waypoint at fault."""
     q_current = np.asarray(q_current, dtype=float)
     if symmetric:
         grasp_pose = prefer_symmetric(grasp_pose, q_current, kin)
     pregrasp = offset_along_approach(grasp_pose, -pregrasp_height)
-    q_pre = _ik_or_raise(kin, pregrasp, q_current, "to_pregrasp", "pregrasp")
-    segments = [_checked("to_pregrasp", plan_segment(q_current, q_pre, limits, "to_pregrasp"), q_current, limits, kin,
-                          pad_gap_m=opening_m)]
+    traj, q_pre = _to_pregrasp(kin, q_current, pregrasp, limits, transit_z, opening_m, cartesian_steps)
+    segments = [_checked("to_pregrasp", traj, q_current, limits, kin, pad_gap_m=opening_m)]
 
     traj, q_grasp = plan_cartesian(kin, q_pre, grasp_pose, limits, "approach", cartesian_steps)
     segments.append(_checked("approach", traj, q_pre, limits, kin, gripper_after="close", pad_gap_m=opening_m))

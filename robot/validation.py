@@ -161,6 +161,17 @@ def validate(
     return out.report()
 
 
+def pad_tip_heights(T_base_ee: np.ndarray, pad_gap_m: float | None = None) -> np.ndarray:
+    """The open finger pads' lowest corner (base z) for end-effector poses (…, 4, 4): ±(gap/2 + pad
+    thickness) along the closing axis x, ±half a pad's width along y, the tips along the approach z. The
+    gap is the hand's full opening when not given."""
+    gap = KG2.max_opening_m if pad_gap_m is None else min(pad_gap_m, KG2.max_opening_m)
+    outer_x = gap / 2 + KG2.pad_thickness_m
+    t = np.asarray(T_base_ee, dtype=float)
+    return (t[..., 2, 3] + FINGERTIP_BEYOND_EE_M * t[..., 2, 2]
+            - outer_x * np.abs(t[..., 2, 0]) - PAD_HALF_WIDTH_M * np.abs(t[..., 2, 1]))
+
+
 def _check_cartesian(q: np.ndarray, t: np.ndarray, limits: Limits, kinematics: Kinematics, out: _Collector,
                      pad_gap_m: float | None = None) -> None:
     frames = kinematics.frames_batch(q)  # (n, dof + 1, 4, 4)
@@ -190,12 +201,7 @@ def _check_cartesian(q: np.ndarray, t: np.ndarray, limits: Limits, kinematics: K
         out.add("ee_height", f"grasp point at {ee_p[i, 2]:.4f} m at sample {i} (t={t[i]:.3f} s), below "
                 f"{limits.min_ee_height} m above the table")
 
-    # Lowest corner of the open pads: ±outer x, ±half width y, the tip along +z (approach).
-    gap = KG2.max_opening_m if pad_gap_m is None else min(pad_gap_m, KG2.max_opening_m)
-    outer_x = gap / 2 + KG2.pad_thickness_m
-    rx, ry, rz = ee[:, :3, 0], ee[:, :3, 1], ee[:, :3, 2]
-    tip_z = (ee_p[:, 2] + FINGERTIP_BEYOND_EE_M * rz[:, 2]
-             - outer_x * np.abs(rx[:, 2]) - PAD_HALF_WIDTH_M * np.abs(ry[:, 2]))
+    tip_z = pad_tip_heights(ee, pad_gap_m)
     bad = tip_z < limits.min_fingertip_height - _ABS_TOL
     if bad.any():
         i = int(np.argmax(bad))

@@ -129,6 +129,8 @@
       <input_port name="lift_height" type="float" default="0.15">lift after closing (m)</input_port>
       <input_port name="probe_height" type="float" default="0.0">test lift: the lift's first this-many metres as segment test_lift, with the branch set_down back to the grasp (for VerifyLiftedAlone); 0: none</input_port>
       <input_port name="shake_off" type="float" default="0.0">after the release, turn the open hand by this many degrees about its approach (the wrist roll) before the retreat, so an object hanging on a finger falls into the tray; 0: straight up</input_port>
+      <input_port name="frame" type="RGBDFrame" default="{frame}">the frame the grasp comes from: its depth image gives the height the hand keeps on its way to the pre-grasp (optional)</input_port>
+      <input_port name="transit_clearance" type="float" default="0.03">the pads stay this far above the highest point the depth image shows within 15 cm of the grasp until the hand is straight above the pre-grasp, then come straight down to it (m); 0: a plain joint move to the pre-grasp</input_port>
       <output_port name="plan" type="PickPlan">the validated segments</output_port>
       <description>Plan the pick-and-place from the arm's current state: to_pregrasp, approach, lift (test_lift first, and the branch set_down, when probe_height &gt; 0), transfer to the drop zone, retreat (first turning the open hand by shake_off about its approach, when shake_off &gt; 0), and back to the observe pose (to_observe); each a validated Ruckig trajectory.</description>
     </Action>

@@ -12,11 +12,17 @@ import numpy as np
 from py_trees.common import Status
 
 from executive.bt import InputPort, Node, OutputPort
+from executive.depth_points import points_in_base
+from executive.grasp_geometry import FLOOR_RANK
 from robot.grasp_pose import top_down_grasp
 from robot.gripper_geometry import KG2
 from robot.planning import PickPlan, PlanError, PlannedSegment, concatenate, plan_back_out, plan_pick, plan_segment
-from robot.types import Pose
+from robot.types import Pose, RGBDFrame
 from robot.validation import validate
+
+# The hand's body reaches about 12 cm from the grasp point (the wrist and the palm's corners, with the
+# fingers open); what stands within this of the grasp can be in its way into the pre-grasp.
+TRANSIT_RADIUS_M = 0.15
 
 
 def _validated(ctx, traj, q_start: np.ndarray, name: str) -> PlannedSegment:
@@ -75,12 +81,22 @@ class PlanPick(Node):
                   description="after the release, turn the open hand by this many degrees about its approach (the "
                               "wrist roll) before the retreat, so an object hanging on a finger falls into the "
                               "tray; 0: straight up"),
+        InputPort("frame", RGBDFrame, default="{frame}",
+                  description="the frame the grasp comes from: its depth image gives the height the hand keeps on "
+                              "its way to the pre-grasp (optional)"),
+        InputPort("transit_clearance", float, default=0.03,
+                  description="the pads stay this far above the highest point the depth image shows within "
+                              "15 cm of the grasp until the hand is straight above the pre-grasp, then come "
+                              "straight down to it (m); 0: a plain joint move to the pre-grasp"),
         OutputPort("plan", PickPlan, description="the validated segments"),
     )
 
     @classmethod
     def check_ports(cls, values: dict, children: int) -> list[str]:
         problems = []
+        clearance = values.get("transit_clearance", 0.03)
+        if isinstance(clearance, float) and not 0.0 <= clearance <= 0.2:
+            problems.append(f"port 'transit_clearance': expected metres in [0, 0.2], got {clearance}")
         opening = values.get("opening", KG2.max_opening_m)
         if isinstance(opening, float) and not 0.0 < opening <= KG2.max_opening_m:
             problems.append(f"port 'opening': expected metres in (0, {KG2.max_opening_m}], got {opening}")
@@ -108,6 +124,7 @@ class PlanPick(Node):
                 probe_height=self.get_input("probe_height"),
                 shake_off_rad=float(np.deg2rad(self.get_input("shake_off"))),
                 opening_m=self.get_input("opening"),
+                transit_z=self._transit_z(),
             )
             last = plan.segments[-1].trajectory.positions[-1]
             plan.segments.append(observe_segment(ctx, last, "to_observe"))
@@ -119,6 +136,26 @@ class PlanPick(Node):
         ctx.events.emit("planned", plan=plan)
         self.feedback_message = f"{len(plan.segments)} segments, {plan.duration:.1f} s"
         return Status.SUCCESS
+
+    def _transit_z(self) -> float | None:
+        clearance = self.get_input("transit_clearance")
+        if clearance <= 0 or not self.has_input("frame"):
+            return None
+        frame = self.get_input("frame")
+        if frame is None:
+            return None
+        return transit_height(frame, self.get_input("grasp_pose").position, clearance)
+
+
+def transit_height(frame: RGBDFrame, grasp_xyz, clearance_m: float) -> float | None:
+    """How high the pads travel to the pre-grasp: clearance_m above the highest point (the FLOOR_RANK-th
+    highest, so a few noisy pixels do not count) of the depth image within TRANSIT_RADIUS_M of the grasp,
+    horizontally. None when the image shows nothing there."""
+    cloud = points_in_base(frame)
+    near = np.hypot(cloud[:, 0] - grasp_xyz[0], cloud[:, 1] - grasp_xyz[1]) <= TRANSIT_RADIUS_M
+    if near.sum() < FLOOR_RANK:
+        return None
+    return float(np.sort(cloud[near, 2])[-FLOOR_RANK]) + clearance_m
 
 
 class PlanToObserve(Node):

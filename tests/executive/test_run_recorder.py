@@ -35,7 +35,7 @@ def test_a_mid_pick_frame_does_not_end_the_pick_but_the_next_round_s_does():
     recorder = RunRecorder(ctx, None, monitor)
     frame = frame_with_boxes([])
     ctx.events.emit("perceived", frame=frame, node="Perceive", mid_pick=False)
-    ctx.events.emit("segment_started", segment="approach", trajectory=None, target=0)
+    ctx.events.emit("segment_started", segment="to_pregrasp", trajectory=None, target=0)
     assert monitor.active and recorder.picks == 1
     for name in ("PerceiveGripped", "PerceiveLifted"):
         ctx.events.emit("perceived", frame=frame, node=name, mid_pick=True)

@@ -20,7 +20,7 @@ from robot.planning import (
     plan_segment,
     sample_segment,
 )
-from robot.validation import validate
+from robot.validation import pad_tip_heights, validate
 
 DROP = top_down_grasp([0.40, -0.20, 0.15], 0.0)
 
@@ -202,6 +202,32 @@ def test_the_pads_are_checked_against_the_table_at_the_gap_the_hand_is_pre_shape
         plan_pick(kin, OBSERVE_Q, grasp, DROP, limits)
     plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, opening_m=0.060)
     assert plan["approach"].report.ok
+
+
+def test_with_a_transit_height_the_hand_reaches_the_pregrasp_from_straight_above(kin, limits):
+    # A can's grasp 3 cm up, a book standing 12 cm tall beside it: the pre-grasp's pads (10 cm up, 12 mm
+    # below the end-effector point) would be at 11.8 cm, under the book's top.
+    grasp = top_down_grasp([-0.15, -0.53, 0.03], 0.4)
+    transit_z = 0.15
+    pregrasp = offset_along_approach(grasp, -0.10).position
+
+    def pads_away_from_the_column(plan):
+        """The pads' lowest corner at the samples where the hand is more than 1 cm off the pre-grasp's vertical."""
+        frames = np.array([kin.fk(q) for q in plan["to_pregrasp"].trajectory.positions])
+        away = np.hypot(frames[:, 0, 3] - pregrasp[0], frames[:, 1, 3] - pregrasp[1]) > 0.01
+        return pad_tip_heights(frames[away])
+
+    plain = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits)
+    assert pads_away_from_the_column(plain).min() < transit_z - 0.02  # swept in sideways, low
+    plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, transit_z=transit_z)
+    assert pads_away_from_the_column(plan).min() >= transit_z - 1e-3
+    end = kin.fk(plan["to_pregrasp"].trajectory.positions[-1])
+    np.testing.assert_allclose(end[:3, 3], pregrasp, atol=1e-3)
+    np.testing.assert_allclose(plan["approach"].trajectory.positions[0], plan["to_pregrasp"].trajectory.positions[-1])
+    assert validate(plan["to_pregrasp"].trajectory, OBSERVE_Q, limits, kin).ok
+    # A transit height the pre-grasp already clears changes nothing.
+    low = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, transit_z=0.05)
+    np.testing.assert_allclose(low["to_pregrasp"].trajectory.positions, plain["to_pregrasp"].trajectory.positions)
 
 
 def test_cartesian_refines_until_straight(kin, limits):

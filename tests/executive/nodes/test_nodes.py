@@ -25,6 +25,7 @@ from executive.nodes import (
     VerifyRemoved,
 )
 from executive.nodes.attempts import remember
+from executive.nodes.plan import transit_height
 from executive.nodes.select_target import risers
 from executive.nodes.verify import box_iou, set_back_entry
 from perception.types import Detection, GraspRect, StackGraph
@@ -267,6 +268,31 @@ def test_compute_grasp_pose_from_rectangle_and_depth():
         frame=frame,
     )
     assert _tick(node2) == Status.FAILURE and "fingers would land" in node2.feedback_message
+
+
+def test_plan_pick_brings_the_hand_to_the_pregrasp_above_a_tall_neighbour():
+    from robot.grasp_pose import top_down_grasp
+    from robot.validation import pad_tip_heights
+
+    # A can (top 5 cm) and, 10 cm beside it, a book standing 12 cm tall: the pre-grasp's pads would be at 11.8 cm.
+    frame = frame_with_boxes([(0.05, -0.5, 0.033, 0.033, 0.05), (0.15, -0.5, 0.015, 0.05, 0.12)])
+    grasp = top_down_grasp((0.05, -0.5, 0.03), 0.0)
+    assert transit_height(frame, grasp.position, 0.03) == pytest.approx(0.15, abs=0.003)
+    ctx = context(frame)
+    lowest = {}
+    for clearance in ("0.03", "0"):
+        node, bb = _node(PlanPick, {"grasp_pose": "{pose}", "plan": "{plan}", "transit_clearance": clearance}, ctx,
+                         pose=grasp, frame=frame)
+        assert _tick(node) == Status.SUCCESS, node.feedback_message
+        positions = bb.root.get("plan")["to_pregrasp"].trajectory.positions
+        frames = np.array([ctx.kinematics.fk(q) for q in positions])
+        # the pads' lowest corner while the hand is more than 1 cm off the vertical through the grasp
+        away = np.hypot(frames[:, 0, 3] - 0.05, frames[:, 1, 3] + 0.5) > 0.01
+        lowest[clearance] = pad_tip_heights(frames[away]).min()
+    assert lowest["0.03"] >= 0.15 - 0.004 and lowest["0"] < 0.13
+    # Without a frame on the blackboard the plan is the plain joint move.
+    node, bb = _node(PlanPick, {"grasp_pose": "{pose}", "plan": "{plan}"}, ctx, pose=grasp)
+    assert _tick(node) == Status.SUCCESS
 
 
 def test_plan_then_execute_runs_until_the_arm_arrives_and_rejects_a_stale_plan():
