@@ -22,6 +22,7 @@ from executive.bt.registry import default_registry
 from executive.bt.runtime import RuntimeTree
 from executive.context import RunContext
 from executive.runlog import RunLogger
+from executive.runlog.disturbances import insecure_message
 
 OUTCOMES = {Status.SUCCESS: "SUCCESS", Status.FAILURE: "FAILURE"}
 
@@ -149,7 +150,7 @@ class RunRecorder:
                     }
                 )
                 if record.insecure and self.logger:
-                    self.logger.log(self.now_ns(), "warning", f"insecure pick: objects disturbed {record.disturbed}")
+                    self.logger.log(self.now_ns(), "warning", insecure_message(record.disturbed))
 
     def _flush_perception(self) -> None:
         p, self._pending = self._pending, {}

@@ -52,9 +52,9 @@ def carried_farthest(pinched: list[int], moves: dict[int, tuple[float, float]]) 
 class PickRecord:
     target_index: int | None
     disturbed: dict[int, tuple[float, float]] = field(default_factory=dict)  # index → (move m, tilt rad)
-    # Ground truth when the approach began: the objects resting on the one the fingers pinched. Not
-    # empty means the policy picked a covered object (a perception or choice mistake), as opposed to
-    # a free object whose removal or approach disturbed a neighbour.
+    # Ground truth when the pick began (the arm set off for the pre-grasp): the objects resting on the one
+    # the fingers pinched. Not empty means the policy picked a covered object (a perception or choice
+    # mistake), as opposed to a free object whose removal or approach disturbed a neighbour.
     resting_on_picked: list[int] = field(default_factory=list)
     picked_label: str | None = None
 

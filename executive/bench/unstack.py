@@ -161,7 +161,7 @@ def _count_by_grasp(picks: list[dict], counts_as_bad: Callable[[dict], bool]) ->
 
 def insecure_by_target(picks: list[dict]) -> dict[str, list[int]]:
     """{"covered": [insecure, picks], "free": [...]}: picks of an object that something rested on (ground
-    truth when the approach began: the policy chose, or grasped, a covered object) against picks of a
+    truth when the pick began: the policy chose, or grasped, a covered object) against picks of a
     free object (what moved was pushed, dragged or lost its support). Picks whose fingers pinched no
     object are in neither."""
     counts = {kind: [0, 0] for kind in TARGET_KINDS}

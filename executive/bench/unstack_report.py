@@ -48,7 +48,7 @@ def markdown_table(result: dict) -> str:
         result,
         "insecure_by_target",
         TARGET_KINDS,
-        "Insecure picks by what the fingers picked (ground truth when the approach began; covered: something "
+        "Insecure picks by what the fingers picked (ground truth when the pick began; covered: something "
         "rested on it, a perception or choice mistake; free: nothing did, so what moved was pushed, dragged or "
         "lost its support):",
     )

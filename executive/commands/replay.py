@@ -6,6 +6,8 @@
     executive replay LOG --export DIR                annotated PNGs of every perception and its adjacency matrix
     executive replay LOG --json                      the timeline (or, with --tick, the tick) as JSON lines
     executive replay LOG --tree OTHER.xml            counterfactual: the logged perception through another tree
+    executive replay LOG --insecure                  each insecure pick of a twin run: what it disturbed, how far,
+                                                    and during which node it went past the rule
 
 A log whose run was killed or whose bytes are damaged is read as far as it goes, with a warning
 on stderr naming the byte offset where it ends; a file that is not an MCAP log is refused (exit 2).
@@ -31,6 +33,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--export", metavar="DIR", help="write annotated PNGs of every perception to DIR")
     parser.add_argument("--json", action="store_true", help="print JSON lines instead of text")
     parser.add_argument("--tree", metavar="OTHER.xml", help="re-decide the logged perceptions with another tree")
+    parser.add_argument("--insecure", action="store_true",
+                        help="each insecure pick: the objects it disturbed and during which node (twin runs)")
     parser.set_defaults(func=run)
 
 
@@ -87,6 +91,19 @@ def _print_timeline(log: Any, as_json: bool, out: TextIO) -> None:
     print(f"{'tick':>11}  {'time':>10}  {'root':<8}  tip  | decisions; outcomes", file=out)
     for e in entries:
         print(format_entry(e), file=out)
+
+
+def _print_insecure(log: Any, as_json: bool, out: TextIO) -> None:
+    from executive.runlog.disturbances import format_insecure, insecure_picks
+
+    picks = insecure_picks(log)
+    if as_json:
+        for p in picks:
+            out.write(json.dumps(p, separators=(",", ":")) + "\n")
+        return
+    print(f"log {log.path}: {len(picks)} insecure pick{'' if len(picks) == 1 else 's'}", file=out)
+    for p in picks:
+        print(format_insecure(p), file=out)
 
 
 def _print_tick(log: Any, n: int, as_json: bool, out: TextIO) -> None:
@@ -163,7 +180,9 @@ def run(args: argparse.Namespace, out: TextIO | None = None, err: TextIO | None 
         print(f"wrote {len(written)} images to {args.export}", file=err if args.json else out)
         if getattr(args, "tick", None) is None and not getattr(args, "json", False):
             return 0
-    if getattr(args, "tick", None) is not None:
+    if getattr(args, "insecure", False):
+        _print_insecure(log, bool(args.json), out)
+    elif getattr(args, "tick", None) is not None:
         _print_tick(log, args.tick, bool(args.json), out)
     else:
         _print_timeline(log, bool(args.json), out)
