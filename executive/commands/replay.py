@@ -76,13 +76,17 @@ def _counterfactual(log: Any, tree: str) -> int:
     return result if isinstance(result, int) else 0
 
 
+def _json_lines(rows: list, out: TextIO) -> None:
+    for row in rows:
+        out.write(json.dumps(row, separators=(",", ":")) + "\n")
+
+
 def _print_timeline(log: Any, as_json: bool, out: TextIO) -> None:
     from executive.runlog.timeline import build_timeline, format_entry
 
     entries = build_timeline(log)
     if as_json:
-        for e in entries:
-            out.write(json.dumps(e, separators=(",", ":")) + "\n")
+        _json_lines(entries, out)
         return
     meta = log.metadata.get("tree", {})
     print(f"log {log.path}: {len(log.ticks)} ticks, {len(log.decisions)} decisions, {len(log.perceptions)} "
@@ -98,8 +102,7 @@ def _print_insecure(log: Any, as_json: bool, out: TextIO) -> None:
 
     picks = insecure_picks(log)
     if as_json:
-        for p in picks:
-            out.write(json.dumps(p, separators=(",", ":")) + "\n")
+        _json_lines(picks, out)
         return
     print(f"log {log.path}: {len(picks)} insecure pick{'' if len(picks) == 1 else 's'}", file=out)
     for p in picks:
