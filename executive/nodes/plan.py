@@ -139,10 +139,8 @@ class PlanPick(Node):
 
     def _transit_z(self) -> float | None:
         clearance = self.get_input("transit_clearance")
-        if clearance <= 0 or not self.has_input("frame"):
-            return None
-        frame = self.get_input("frame")
-        if frame is None:
+        frame = self.get_input("frame") if self.has_input("frame") else None
+        if clearance <= 0 or frame is None:
             return None
         return transit_height(frame, self.get_input("grasp_pose").position, clearance)
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from executive.runlog import topics as T
 from executive.runlog.reader import RunLog
+from robot.types import Pose
 
 INSECURE_PREFIX = "insecure pick: objects disturbed "
 
@@ -49,9 +50,8 @@ def _scene_samples(log: RunLog) -> list[tuple[float, dict[int, tuple[np.ndarray,
             if not shapes or not e.id.rsplit("-", 1)[-1].isdigit():
                 continue
             p, q = shapes[0].pose.position, shapes[0].pose.orientation
-            x, y, z, w = q.x, q.y, q.z, q.w
-            axis = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
-            objects[int(e.id.rsplit("-", 1)[-1])] = (np.array([p.x, p.y, p.z]), axis)
+            pose = Pose(np.array([p.x, p.y, p.z]), np.array([q.x, q.y, q.z, q.w]))
+            objects[int(e.id.rsplit("-", 1)[-1])] = (pose.position, pose.matrix()[:3, 2])
         samples.append((m.log_time_ns / 1e9, objects))
     return samples
 
