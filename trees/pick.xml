@@ -2,12 +2,16 @@
 <!-- Shared subtrees: executing a planned pick, and recovering to the observe pose after a failure. -->
 <root BTCPP_format="4" main_tree_to_execute="ExecutePick">
   <!-- Carry out a validated pick plan: pre-grasp, approach, close, lift, check the hand holds it,
-       carry it to the drop zone, open, go back to the observe pose. -->
+       carry it to the drop zone, open, go back to the observe pose. The hand closes twice: first with a
+       touch (0.3 N a finger, less than the friction that holds the lightest object where it lies), so the
+       finger that arrives first stops on the object instead of pushing it across by the grasp's centring
+       error into whatever rests or leans on it; then with the grip's 20 N, from both sides at once. -->
   <BehaviorTree ID="ExecutePick">
     <Sequence>
       <Release name="PreShape" opening="{opening}"/>
       <ExecuteTrajectory name="ToPregrasp" plan="{plan}" segment="to_pregrasp" pick_target="{target}"/>
       <ExecuteTrajectory name="Approach" plan="{plan}" segment="approach" pick_target="{target}"/>
+      <Grip name="Touch" force="0.3"/>
       <Grip force="20"/>
       <ExecuteTrajectory name="Lift" plan="{plan}" segment="lift" pick_target="{target}"/>
       <VerifyHeld/>
@@ -17,7 +21,7 @@
     </Sequence>
   </BehaviorTree>
 
-  <!-- The same pick with a test lift: the camera looks after the grip, the hand rises only test_lift
+  <!-- The same pick (touch, then grip) with a test lift: the camera looks after the grip, the hand rises only test_lift
        (PlanPick's probe_height), and the camera looks again. If anything outside the hand and the target rose with it, something rests
        or leans on the target that the perception missed: put it back down, let go, and fail (the caller
        recovers); the target is remembered in set_back, and SelectTarget leaves it until another object is
@@ -27,6 +31,7 @@
       <Release name="PreShape" opening="{opening}"/>
       <ExecuteTrajectory name="ToPregrasp" plan="{plan}" segment="to_pregrasp" pick_target="{target}"/>
       <ExecuteTrajectory name="Approach" plan="{plan}" segment="approach" pick_target="{target}"/>
+      <Grip name="Touch" force="0.3"/>
       <Grip force="20"/>
       <Perceive name="PerceiveGripped" frame="{frame_gripped}" mid_pick="true"/>
       <ExecuteTrajectory name="TestLift" plan="{plan}" segment="test_lift" pick_target="{target}"/>

@@ -135,3 +135,37 @@ def test_a_held_box_stays_between_the_fingers_through_the_transfer(twin):
     assert 0.085 - backend.gripper.finger_positions().sum() == pytest.approx(0.085, abs=0.002)
     backend.clock.advance(0.5)
     assert world.in_tray(can.body), "the released can fell into the tray"
+
+
+def _close_on_offset_box(world, backend, forces: list[float]) -> float:
+    """A 40 mm box on the table, the hand lowered round it 12 mm off its middle along the closing axis,
+    then closed at each force in turn: how far (m) the box was pushed across the table."""
+    kin, limits = Kinematics.from_urdf(), load_limits()
+    spec = ObjectSpec("box", 0, Shape("box", (0.02, 0.04, 0.025), mass=0.05))
+    box = world.add_object(spec, np.array([PILE_CENTER[0], PILE_CENTER[1], 0.025]), np.array([0, 0, 0, 1.0]))
+    world.settle(0.5)
+    start = world.pose(box.body)[0].copy()
+    grasp = top_down_grasp((PILE_CENTER[0] + 0.012, PILE_CENTER[1], 0.03), 0.0)  # closes along x
+    plan = plan_pick(kin, backend.arm.joint_state().position, grasp, top_down_grasp((0.3, 0.25, 0.13), 0.0), limits)
+    for name in ("to_pregrasp", "approach"):
+        _follow(backend, plan[name].trajectory)
+    for force in forces:
+        backend.gripper.close(force)
+        backend.clock.advance(0.2)
+        while backend.gripper.is_moving():
+            backend.clock.advance(1 / 240)
+    backend.clock.advance(0.2)
+    assert backend.gripper.is_holding()
+    return float(np.linalg.norm(world.pose(box.body)[0][:2] - start[:2]))
+
+
+def test_a_grip_off_centre_pushes_the_box_by_the_offset(twin):
+    world, backend = twin
+    assert _close_on_offset_box(world, backend, [20.0]) == pytest.approx(0.012, abs=0.002)
+
+
+def test_a_light_touch_before_the_grip_leaves_the_box_where_it_was(twin):
+    """Closed at 0.3 N first, the finger that arrives first stalls on the box instead of pushing it (the
+    box's friction on the table is more than that), and latches; the second grip squeezes from both sides."""
+    world, backend = twin
+    assert _close_on_offset_box(world, backend, [0.3, 20.0]) < 0.002
