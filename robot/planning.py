@@ -56,6 +56,9 @@ MAX_JOINT_STEP_RAD = 0.5
 _MAX_CARTESIAN_STEPS = 40
 # An approach within this cosine of straight down (~2.6°) lifts straight up: no other way out to try.
 LIFT_TILT_COS = 0.999
+# A tilted lift whose line along the approach leaves the reach backs out this many shorter ways, from the
+# pre-grasp's distance down to none (straight up from the grasp), before the plan gives up.
+LIFT_BACK_OUT_TRIES = 5
 # The wrist roll: joint 6 turns the hand about its approach axis, through the end-effector point.
 WRIST_ROLL_JOINT = 5
 
@@ -340,22 +343,33 @@ def _retreat(kin: Kinematics, q_drop: np.ndarray, drop_pose: Pose, limits: Limit
 def _lift(kin: Kinematics, q_start: np.ndarray, grasp_pose: Pose, limits: Limits, lift_height: float,
           pregrasp_height: float, cartesian_steps: int) -> tuple[Trajectory, np.ndarray]:
     """Back out along the approach by lift_height. Where a tilted (leaning) approach's line leaves the arm's
-    reach that far out, back out along it only as far as the pre-grasp (the arm came in that way), then
-    straight up until the grasp point is lift_height above the grasp."""
+    reach that far out, back out along it a shorter way — as far as the pre-grasp first (the arm came in
+    that way), then shorter and shorter, down to not at all — and then straight up until the grasp point is
+    lift_height above the grasp. The farther along the approach, the cleaner the object leaves what it
+    leaned on; near the edge of the reach only a short way is left (pile 3,300,048: a book leaning 38° on a
+    duck half a metre out, whose lift the arm reached only after backing out 5 cm, not 10)."""
     try:
         return plan_cartesian(kin, q_start, offset_along_approach(grasp_pose, -lift_height), limits, "lift",
                               cartesian_steps)
     except PlanError as straight:
-        out = offset_along_approach(grasp_pose, -min(pregrasp_height, lift_height))
-        rise = grasp_pose.position[2] + lift_height - out.position[2]
-        if grasp_pose.matrix()[2, 2] < -LIFT_TILT_COS or rise <= 0:  # straight down: no other way out
+        if grasp_pose.matrix()[2, 2] < -LIFT_TILT_COS:  # straight down: no other way out
             raise
-        try:
-            along, q_out = plan_cartesian(kin, q_start, out, limits, "lift", cartesian_steps)
-            up, q_up = plan_cartesian(kin, q_out, offset_vertical(out, rise), limits, "lift", cartesian_steps)
-        except PlanError:
-            raise straight from None
-        return concatenate([along, up], "lift"), q_up
+        longest = min(pregrasp_height, lift_height)
+        for back_out in np.linspace(longest, 0.0, LIFT_BACK_OUT_TRIES):
+            out = offset_along_approach(grasp_pose, -back_out)
+            rise = grasp_pose.position[2] + lift_height - out.position[2]
+            if rise <= 0:
+                continue
+            parts, q_out = [], q_start
+            try:
+                if back_out > 0:
+                    along, q_out = plan_cartesian(kin, q_start, out, limits, "lift", cartesian_steps)
+                    parts.append(along)
+                up, q_up = plan_cartesian(kin, q_out, offset_vertical(out, rise), limits, "lift", cartesian_steps)
+            except PlanError:
+                continue
+            return concatenate(parts + [up], "lift"), q_up
+        raise straight from None
 
 
 def _to_pregrasp(kin: Kinematics, q_current: np.ndarray, pregrasp: Pose, limits: Limits, transit_z: float | None,

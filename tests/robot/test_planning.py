@@ -8,7 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from robot.grasp_pose import approach_direction, leaning_grasp, offset_along_approach, tilted_grasp, top_down_grasp
+from robot.grasp_pose import (
+    approach_direction,
+    leaning_grasp,
+    offset_along_approach,
+    offset_vertical,
+    tilted_grasp,
+    top_down_grasp,
+)
 from robot.kinematics import HOME_Q, OBSERVE_Q, Kinematics
 from robot.limits import load_limits
 from robot.planning import (
@@ -20,6 +27,7 @@ from robot.planning import (
     plan_segment,
     sample_segment,
 )
+from robot.types import Pose
 from robot.validation import pad_tip_heights, validate
 
 DROP = top_down_grasp([0.40, -0.20, 0.15], 0.0)
@@ -193,6 +201,25 @@ def test_a_leaning_grasp_out_of_reach_along_its_approach_lifts_out_to_the_pregra
     assert np.linalg.norm(pts - pregrasp, axis=1).min() < 0.002
     assert np.allclose(pts[-1, :2], pregrasp[:2], atol=0.002)
     assert pts[-1, 2] == pytest.approx(grasp.position[2] + 0.15, abs=0.002)
+
+
+def test_a_leaning_grasp_at_the_edge_of_the_reach_backs_out_a_shorter_way_before_it_lifts(kin, limits):
+    # Pile 3,300,048's book leaning 38° on a duck, half a metre out: neither 15 cm out along the approach
+    # nor up from the pre-grasp (10 cm out) is reachable; 5 cm out and then up is.
+    grasp = Pose(np.array([-0.0027, -0.5348, 0.0388]), np.array([0.86497, -0.37831, -0.30209, -0.13212]))
+    plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, opening_m=0.06)
+    grasp = plan.grasp_pose
+    for back_out in (0.15, 0.10):
+        with pytest.raises(PlanError, match="lift"):
+            out = offset_along_approach(grasp, -back_out)
+            _, q_out = plan_cartesian(kin, plan.q_grasp, out, limits, "lift")
+            plan_cartesian(kin, q_out, offset_vertical(out, grasp.position[2] + 0.15 - out.position[2]), limits, "lift")
+    pts = kin.frames_batch(plan["lift"].trajectory.positions)[:, -1, :3, 3]
+    out = offset_along_approach(grasp, -0.05).position
+    assert np.linalg.norm(pts - out, axis=1).min() < 0.002
+    assert np.allclose(pts[-1, :2], out[:2], atol=0.002)
+    assert pts[-1, 2] == pytest.approx(grasp.position[2] + 0.15, abs=0.002)
+    assert plan["lift"].report.ok
 
 
 def test_the_pads_are_checked_against_the_table_at_the_gap_the_hand_is_pre_shaped_to(kin, limits):
