@@ -15,7 +15,8 @@ by robot.validation.
                whether anything else rose with the object before it commits (executive/lift_check.py)
   lift         back out along the approach by lift_height (straight up for a top-down grasp; a leaning
                grasp draws the object out the way the hand came in, and where the arm cannot reach that
-               far along a tilted approach, out as far as the pre-grasp and then straight up)
+               far along a tilted approach, out as far as the pre-grasp or, failing that, a shorter way
+               (down to none) and then straight up; see _lift)
   transfer     joint move to the drop (release) pose                          → executive OPENS the gripper
   retreat      straight up by retreat_height; with shake_off > 0, first a turn of the open hand about its
                approach (the wrist roll, joint 6) by that angle, so an object that hangs on a finger after
