@@ -358,9 +358,8 @@ def _lift(kin: Kinematics, q_start: np.ndarray, grasp_pose: Pose, limits: Limits
         longest = min(pregrasp_height, lift_height)
         for back_out in np.linspace(longest, 0.0, LIFT_BACK_OUT_TRIES):
             out = offset_along_approach(grasp_pose, -back_out)
+            # back_out ≤ lift_height on a tilted approach, so there is always some way left to rise
             rise = grasp_pose.position[2] + lift_height - out.position[2]
-            if rise <= 0:
-                continue
             parts, q_out = [], q_start
             try:
                 if back_out > 0:

@@ -19,7 +19,6 @@ import numpy as np
 
 from executive.runlog import topics as T
 from executive.runlog.reader import RunLog
-from robot.types import Pose
 
 INSECURE_PREFIX = "insecure pick: objects disturbed "
 
@@ -41,17 +40,17 @@ def parse_insecure(text: str) -> dict[int, tuple[float, float]] | None:
 
 
 def _scene_samples(log: RunLog) -> list[tuple[float, dict[int, tuple[np.ndarray, np.ndarray]]]]:
-    """(time s, {object index: (position, body z axis)}) for every /scene/objects message."""
+    """(time s, {object index: (position, quaternion x y z w)}) for every /scene/objects message."""
     samples = []
     for m in log.topic(T.SCENE_OBJECTS):
         objects = {}
         for e in m.data.entities:
             shapes = list(e.cubes) + list(e.cylinders) + list(e.spheres)
-            if not shapes or not e.id.rsplit("-", 1)[-1].isdigit():
+            index = e.id.rsplit("-", 1)[-1]
+            if not shapes or not index.isdigit():
                 continue
             p, q = shapes[0].pose.position, shapes[0].pose.orientation
-            pose = Pose(np.array([p.x, p.y, p.z]), np.array([q.x, q.y, q.z, q.w]))
-            objects[int(e.id.rsplit("-", 1)[-1])] = (pose.position, pose.matrix()[:3, 2])
+            objects[int(index)] = (np.array([p.x, p.y, p.z]), np.array([q.x, q.y, q.z, q.w]))
         samples.append((m.log_time_ns / 1e9, objects))
     return samples
 
@@ -65,11 +64,29 @@ def _tip_at(log: RunLog, time_s: float) -> str:
     return tip
 
 
+def _first_crossing(log: RunLog, samples: list, index: int, start: float, end: float) -> dict[str, Any] | None:
+    """The first scene sample in [start, end] where object index had moved or tipped past the rule from where it
+    was at the first sample at or after start; None when no sample shows it past the rule."""
+    from twin.episode import disturbed_too_much, tilt_between  # the rule and the tilt, where the twin keeps them
+
+    base = next((objs.get(index) for t, objs in samples if t >= start), None)
+    if base is None:
+        return None
+    p0, q0 = base
+    for t, objs in samples:
+        if start <= t <= end and index in objs:
+            p, q = objs[index]
+            move, tilt = float(np.linalg.norm(p - p0)), tilt_between(q0, q)
+            if disturbed_too_much(move, tilt):
+                return {"time_s": t, "tip": _tip_at(log, t), "move_m": move, "tilt_deg": float(np.degrees(tilt))}
+    return None
+
+
 def insecure_picks(log: RunLog) -> list[dict[str, Any]]:
     """Every insecure pick the log's warnings name: {"time_s": the warning's, "round_s": the round's perception,
     "objects": [{"object", "move_m", "tilt_deg", "crossed": {"time_s", "tip", "move_m", "tilt_deg"} or None}]},
     in the order logged. Objects the warning names that stayed within the rule are left out."""
-    from twin.episode import disturbed_too_much  # the rule itself, where the twin keeps it
+    from twin.episode import disturbed_too_much
 
     samples = _scene_samples(log)
     rounds = sorted(p.stamp_ns / 1e9 for p in log.perceptions)
@@ -81,23 +98,12 @@ def insecure_picks(log: RunLog) -> list[dict[str, Any]]:
         end = m.log_time_ns / 1e9
         # The perception that ends a pick is stamped when the warning is: the round's is the one before it.
         start = max((t for t in rounds if t < end - 0.1), default=None)
-        base = next((s for t, s in samples if start is not None and t >= start), None)
-        objects = []
-        for index, (move, tilt) in sorted(disturbed.items()):
-            if not disturbed_too_much(move, tilt):
-                continue
-            crossed = None
-            if base is not None and index in base:
-                p0, z0 = base[index]
-                for t, objs in samples:
-                    if t < start or t > end or index not in objs:
-                        continue
-                    p, z = objs[index]
-                    mv, tl = float(np.linalg.norm(p - p0)), float(np.arccos(np.clip(z @ z0, -1.0, 1.0)))
-                    if disturbed_too_much(mv, tl):
-                        crossed = {"time_s": t, "tip": _tip_at(log, t), "move_m": mv, "tilt_deg": float(np.degrees(tl))}
-                        break
-            objects.append({"object": index, "move_m": move, "tilt_deg": float(np.degrees(tilt)), "crossed": crossed})
+        objects = [
+            {"object": index, "move_m": move, "tilt_deg": float(np.degrees(tilt)),
+             "crossed": None if start is None else _first_crossing(log, samples, index, start, end)}
+            for index, (move, tilt) in sorted(disturbed.items())
+            if disturbed_too_much(move, tilt)
+        ]
         picks.append({"time_s": end, "round_s": start, "objects": objects})
     return picks
 

@@ -35,6 +35,16 @@ def _follow(backend, traj) -> float:
     return worst
 
 
+def _hand_lowered_to(backend, grasp):
+    """Plan a pick of grasp (dropping at a fixed point beside the pile) and follow it to the grasp: pre-grasp,
+    approach. Returns the plan, for the lift and transfer."""
+    plan = plan_pick(Kinematics.from_urdf(), backend.arm.joint_state().position, grasp,
+                     top_down_grasp((0.3, 0.25, 0.13), 0.0), load_limits())
+    for name in ("to_pregrasp", "approach"):
+        _follow(backend, plan[name].trajectory)
+    return plan
+
+
 def test_the_arm_tracks_a_trajectory_within_two_degrees(twin):
     _, backend = twin
     goal = np.array([4.8047, 2.9248, 1.002, 4.2032, 1.4458, 1.3233])
@@ -47,14 +57,11 @@ def test_the_arm_tracks_a_trajectory_within_two_degrees(twin):
 
 def test_a_friction_grasp_lifts_a_box_and_the_hand_reports_it(twin):
     world, backend = twin
-    kin, limits = Kinematics.from_urdf(), load_limits()
     spec = ObjectSpec("box", 0, Shape("box", (0.02, 0.04, 0.025), mass=0.1))
     box = world.add_object(spec, np.array([PILE_CENTER[0], PILE_CENTER[1], 0.025]), np.array([0, 0, 0, 1.0]))
     world.settle(0.5)
-    grasp = top_down_grasp((PILE_CENTER[0], PILE_CENTER[1], 0.03), 0.0)  # close along x: 40 mm section
-    plan = plan_pick(kin, backend.arm.joint_state().position, grasp, top_down_grasp((0.3, 0.25, 0.13), 0.0), limits)
-    for name in ("to_pregrasp", "approach"):
-        _follow(backend, plan[name].trajectory)
+    # close along x: 40 mm section
+    plan = _hand_lowered_to(backend, top_down_grasp((PILE_CENTER[0], PILE_CENTER[1], 0.03), 0.0))
     backend.gripper.close(20.0)
     backend.clock.advance(1.2)
     fingers = backend.gripper.finger_positions()
@@ -97,15 +104,11 @@ def test_a_held_box_stays_between_the_fingers_through_the_transfer(twin):
     """Stalled fingers hold where they stopped (the KG-2's worm gears): the box cannot float sideways
     between two saturated fingers and slip out while the arm swings to the drop zone."""
     world, backend = twin
-    kin, limits = Kinematics.from_urdf(), load_limits()
     spec = ObjectSpec("can", 0, Shape("cylinder", radius=0.028, height=0.07, mass=0.15))
     can = world.add_object(spec, np.array([PILE_CENTER[0], PILE_CENTER[1], 0.035]), np.array([0, 0, 0, 1.0]))
     world.settle(0.5)
-    grasp = top_down_grasp((PILE_CENTER[0], PILE_CENTER[1], 0.05), 0.0)
-    plan = plan_pick(kin, backend.arm.joint_state().position, grasp, top_down_grasp((0.3, 0.25, 0.13), 0.0), limits)
     backend.gripper.open(0.076)
-    for name in ("to_pregrasp", "approach"):
-        _follow(backend, plan[name].trajectory)
+    plan = _hand_lowered_to(backend, top_down_grasp((PILE_CENTER[0], PILE_CENTER[1], 0.05), 0.0))
     backend.gripper.close(20.0)
     backend.clock.advance(1.2)
     start = backend.gripper.finger_positions()
@@ -140,15 +143,11 @@ def test_a_held_box_stays_between_the_fingers_through_the_transfer(twin):
 def _close_on_offset_box(world, backend, forces: list[float]) -> float:
     """A 40 mm box on the table, the hand lowered round it 12 mm off its middle along the closing axis,
     then closed at each force in turn: how far (m) the box was pushed across the table."""
-    kin, limits = Kinematics.from_urdf(), load_limits()
     spec = ObjectSpec("box", 0, Shape("box", (0.02, 0.04, 0.025), mass=0.05))
     box = world.add_object(spec, np.array([PILE_CENTER[0], PILE_CENTER[1], 0.025]), np.array([0, 0, 0, 1.0]))
     world.settle(0.5)
     start = world.pose(box.body)[0].copy()
-    grasp = top_down_grasp((PILE_CENTER[0] + 0.012, PILE_CENTER[1], 0.03), 0.0)  # closes along x
-    plan = plan_pick(kin, backend.arm.joint_state().position, grasp, top_down_grasp((0.3, 0.25, 0.13), 0.0), limits)
-    for name in ("to_pregrasp", "approach"):
-        _follow(backend, plan[name].trajectory)
+    _hand_lowered_to(backend, top_down_grasp((PILE_CENTER[0] + 0.012, PILE_CENTER[1], 0.03), 0.0))  # closes along x
     for force in forces:
         backend.gripper.close(force)
         backend.clock.advance(0.2)
