@@ -11,9 +11,14 @@ point by point along the same camera rays, in the base frame:
 - pixels on the hand are left out too: those whose point at the test lift lies inside a box around the
   fingers, the palm and the wrist (the hand's pose from forward kinematics), reaching down past the
   fingertips by the test lift's height;
-- pixels of the target are left out: its detection box and its top face (flood-filled in `before` from
-  the grasp's centre: a detection box may cover only part of a long object), grown by a margin for the
-  few pixels it moves up the image as it rises and for its sides;
+- pixels of the target are left out: its top face (flood-filled in `before` from the grasp's centre,
+  level or leaning: `target_face_mask`), grown by a margin for the few pixels it moves up the image as it
+  rises, and every pixel whose point in `before` lies within FOOTPRINT_MARGIN_M of the face seen from
+  above (its sides, a can's flanks below its crest). Not the whole detection box: a box holds what lies
+  beside and under the target too, and GrRN's boxes often hold an object it did not detect. In the
+  twentieth session's learned benchmark a bar lifted the book it lay on (pile 3,300,051), its box holding
+  both, and the box-wide exclusion saw nothing rise. Without a top face (no depth at the grasp's centre)
+  the detection box, grown by the margin, stands in;
 - `gripped` (after the grip, before the test lift) against `lifted` (at the test lift): whatever else
   rose by min_rise … max_rise between them rose with the object. Comparing with `gripped` rather than
   `before` leaves out what the approach and the grip moved: that happened already, lifting did not do it;
@@ -31,6 +36,7 @@ import cv2
 import numpy as np
 
 from executive.depth_points import camera_points_grid, to_base
+from executive.top_face import top_face_mask
 from robot.gripper_geometry import KG2, GripperGeometry
 from robot.types import RGBDFrame
 
@@ -43,6 +49,10 @@ HAND_BELOW_TIPS_M = 0.02
 # The hand box reaches this far up the approach axis from the end-effector point: the wrist and the
 # first part of the forearm (the rest of the arm is far above the pile, beyond max_rise).
 HAND_REACH_UP_M = 0.30
+# A point this close to the target's top face, seen from above, is the target's (its sides, the flanks of a
+# lying can below the crest the face covers): a neighbour resting on the target or under it reaches further.
+FOOTPRINT_MARGIN_M = 0.01
+FOOTPRINT_CELL_M = 0.002  # the top-down grid the face's footprint is drawn on
 
 
 @dataclass(frozen=True)
@@ -71,6 +81,37 @@ def hand_mask(points_base: np.ndarray, T_base_ee: np.ndarray, geometry: GripperG
     )
 
 
+def target_face_mask(before: RGBDFrame, u: float, v: float) -> np.ndarray | None:
+    """The target's top face under the grasp's centre (u, v) in `before`: the level band of it
+    (top_face_mask) and the face as it leans (sloped), together. A bar with one end on the table has a
+    level band only across its middle, and the rest of it, rising with it, would look like something else;
+    the level band alone is kept where the plane fit near the centre goes astray (an edge). None where
+    neither is found."""
+    level, sloped = top_face_mask(before, u, v), top_face_mask(before, u, v, sloped=True)
+    if level is None or sloped is None:
+        return sloped if level is None else level
+    return level | sloped
+
+
+def near_footprint(points_base: np.ndarray, valid: np.ndarray, face: np.ndarray, margin_m: float) -> np.ndarray:
+    """The pixels whose points (H, W, 3, base frame) lie within margin_m of the face's points seen from above
+    (horizontal distance, on a FOOTPRINT_CELL_M grid)."""
+    face_xy = points_base[face & valid][:, :2]
+    near = np.zeros(face.shape, bool)
+    if face_xy.size == 0:
+        return near
+    cells = int(np.ceil(margin_m / FOOTPRINT_CELL_M))
+    origin = face_xy.min(axis=0) - (cells + 1) * FOOTPRINT_CELL_M
+    ij = np.floor((face_xy - origin) / FOOTPRINT_CELL_M).astype(int)
+    grid = np.zeros((ij[:, 1].max() + cells + 2, ij[:, 0].max() + cells + 2), np.uint8)
+    grid[ij[:, 1], ij[:, 0]] = 1
+    grid = cv2.dilate(grid, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * cells + 1, 2 * cells + 1)))
+    q = np.floor((points_base[..., :2] - origin) / FOOTPRINT_CELL_M).astype(int)
+    inside = valid & (q[..., 0] >= 0) & (q[..., 0] < grid.shape[1]) & (q[..., 1] >= 0) & (q[..., 1] < grid.shape[0])
+    near[inside] = grid[q[..., 1][inside], q[..., 0][inside]] > 0
+    return near
+
+
 def check_lift(
     before: RGBDFrame,
     gripped: RGBDFrame,
@@ -86,8 +127,8 @@ def check_lift(
 ) -> LiftCheck:
     """Compare the frames after the grip and at the test lift (see the module docstring). T_base_ee is the
     hand's pose at the test lift, target_box the target's detection box (x1, y1, x2, y2, pixels) in
-    `before`, target_face (optional) a mask of its top face's pixels there. Raises ValueError when the
-    frames do not come from the same camera pose and image size."""
+    `before` (left out only when there is no face), target_face (optional) a mask of its top face's pixels
+    there. Raises ValueError when the frames do not come from the same camera pose and image size."""
     for name, frame in (("gripped", gripped), ("lifted", lifted)):
         if frame.depth_m.shape != before.depth_m.shape:
             raise ValueError(f"test-lift frames differ in size: before {before.depth_m.shape}, {name} "
@@ -105,14 +146,16 @@ def check_lift(
     compared &= (p0[..., 1] >= region_min[1]) & (p0[..., 1] <= region_max[1])
     compared &= (p1[..., 2] - p0[..., 2] <= max_rise) & (p2[..., 2] - p0[..., 2] <= max_rise)  # the arm in front
     compared &= ~hand_mask(p2, T_base_ee)
-    h, w = compared.shape
-    x1, y1, x2, y2 = target_box
-    u0, v0 = max(0, int(np.floor(x1)) - margin_px), max(0, int(np.floor(y1)) - margin_px)
-    u1, v1 = min(w, int(np.ceil(x2)) + margin_px + 1), min(h, int(np.ceil(y2)) + margin_px + 1)
-    compared[v0:v1, u0:u1] = False
     if target_face is not None and target_face.any():
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * margin_px + 1, 2 * margin_px + 1))
         compared &= ~cv2.dilate(target_face.astype(np.uint8), kernel).astype(bool)
+        compared &= ~near_footprint(p0, valid0, target_face, FOOTPRINT_MARGIN_M)
+    else:
+        h, w = compared.shape
+        x1, y1, x2, y2 = target_box
+        u0, v0 = max(0, int(np.floor(x1)) - margin_px), max(0, int(np.floor(y1)) - margin_px)
+        u1, v1 = min(w, int(np.ceil(x2)) + margin_px + 1), min(h, int(np.ceil(y2)) + margin_px + 1)
+        compared[v0:v1, u0:u1] = False
 
     rise = p2[..., 2] - p1[..., 2]
     rose = compared & (rise >= min_rise) & (rise <= max_rise)

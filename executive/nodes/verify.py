@@ -8,8 +8,7 @@ import numpy as np
 from py_trees.common import Status
 
 from executive.bt import InoutPort, InputPort, Node
-from executive.lift_check import check_lift
-from executive.top_face import top_face_mask
+from executive.lift_check import check_lift, target_face_mask
 from perception.types import GraspRect, StackGraph
 from robot.types import RGBDFrame
 
@@ -56,12 +55,14 @@ class VerifyLiftedAlone(Node):
     DESCRIPTION = (
         "The test lift's check (executive/lift_check.py): compare the frame after the grip with the one at the "
         "test lift (PlanPick's test_lift) along the same camera rays, leaving out the arm (found against the "
-        "round's frame), the hand, and the target's box and top face (grown by margin_px). SUCCESS when no patch of "
-        "min_pixels pixels rose by min_rise to max_rise: nothing rests or leans on the object. Otherwise "
-        "FAILURE, and the target's box is added to set_back with the centre of the patch that rose, so that "
-        "SelectTarget and SelectTopmost leave it until something else has been removed, and SelectTarget takes "
-        "the detection under that centre to rest on it. Needs a camera fixed in the base frame; the arm must be "
-        "at the test lift."
+        "round's frame), the hand, and the target: its top face, level or leaning (grown by margin_px), and "
+        "whatever lies within 1 cm of that face seen from above (its detection box, grown by margin_px, only "
+        "where no face is found: a box also holds what lies beside and under the target). SUCCESS when no patch "
+        "of min_pixels pixels rose by min_rise to max_rise: nothing rests or leans on the object, and the pads "
+        "pinched nothing under it. Otherwise FAILURE, and the target's box is added to set_back, so that "
+        "SelectTarget and SelectTopmost leave it until something else has been removed; when the patch that rose "
+        "lies outside the target's box, its centre goes with it, and SelectTarget takes the detection under that "
+        "centre to rest on it. Needs a camera fixed in the base frame; the arm must be at the test lift."
     )
     PORTS = (
         InputPort("before", RGBDFrame, default="{frame}", description="the round's frame (the arm out of view)"),
@@ -94,7 +95,7 @@ class VerifyLiftedAlone(Node):
         try:
             result = check_lift(
                 before, self.get_input("gripped"), self.get_input("lifted"), T_ee, box,
-                target_face=top_face_mask(before, grasp.cx, grasp.cy), min_rise=self.get_input("min_rise"),
+                target_face=target_face_mask(before, grasp.cx, grasp.cy), min_rise=self.get_input("min_rise"),
                 max_rise=self.get_input("max_rise"), margin_px=self.get_input("margin_px"),
             )
         except ValueError as e:
@@ -106,7 +107,8 @@ class VerifyLiftedAlone(Node):
             self.feedback_message = f"nothing rose with it (largest risen patch {result.patch_pixels} px)"
         else:
             entries = set_back_entries(self.get_input("set_back") if self.has_input("set_back") else None)
-            self.set_output("set_back", entries + [set_back_entry(box, result.patch_center_uv)])
+            riser = riser_outside_box(result.patch_center_uv, box, self.get_input("margin_px"))
+            self.set_output("set_back", entries + [set_back_entry(box, riser)])
             self.feedback_message = (
                 f"{result.patch_pixels} px around {result.patch_center_uv} rose up to "
                 f"{result.patch_rise_m * 1000:.0f} mm with target {target} ({graph.detections[target].label}): "
@@ -117,6 +119,19 @@ class VerifyLiftedAlone(Node):
             patch_center_uv=result.patch_center_uv, patch_rise_m=result.patch_rise_m,
         )
         return Status.SUCCESS if ok else Status.FAILURE
+
+
+def riser_outside_box(center_uv: tuple[int, int] | None, box: tuple, margin_px: int) -> tuple[int, int] | None:
+    """The centre of what rose, kept only outside the target's box grown by margin_px: there it is the part of an
+    object on top that stuck out (SelectTarget takes the detection there to rest on the target). Inside the box
+    it may as well be an object under the target that the pads pinched too (a book under a bar, in one box),
+    and who rests on whom is not known."""
+    if center_uv is None:
+        return None
+    u, v = center_uv
+    x1, y1, x2, y2 = box
+    inside = x1 - margin_px <= u <= x2 + margin_px and y1 - margin_px <= v <= y2 + margin_px
+    return None if inside else center_uv
 
 
 def box_iou(a: tuple, b: tuple) -> float:

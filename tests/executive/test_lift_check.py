@@ -8,10 +8,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from executive.lift_check import check_lift
+from executive.lift_check import check_lift, target_face_mask
 from executive.top_face import top_face_mask
 from robot.grasp_pose import top_down_grasp
-from tests.executive.nodes.fake_world import frame_with_boxes, pixel_box
+from tests.executive.nodes.fake_world import CAMERA_HEIGHT, K, frame_with_boxes, pixel_box
 
 LIFT = 0.012
 TARGET = (0.0, -0.50, 0.03, 0.03, 0.05)  # x, y, half x, half y, height (m)
@@ -95,6 +95,83 @@ def test_a_long_target_beyond_its_detection_box_is_left_out_by_its_top_face():
     face = top_face_mask(before, (u0 + u1) / 2, (v0 + v1) / 2)
     assert face is not None and face.sum() > 1000
     assert not _check(before, gripped, lifted, target_box=half_box, face=face).raised(60)
+
+
+def test_an_object_under_the_target_lifted_with_it_is_found_inside_the_targets_box():
+    # A bar on a book, one detection box round both (GrRN often misses the lower object): pads that reach
+    # down to the book lift it too. The book's top beside the bar rises, inside the box but off the bar.
+    book = (0.0, -0.50, 0.06, 0.08, 0.03)  # wider than the hand: its far parts stay in view
+    bar = (0.0, -0.50, 0.05, 0.012, 0.055)
+    both_box = pixel_box(*book[:4], bar[4])
+    before = frame_with_boxes([book, bar])
+    gripped = frame_with_boxes([book, bar, *FINGERS])
+    face = top_face_mask(before, *_box_center(pixel_box(*bar)))
+    assert face is not None
+    bar_alone = frame_with_boxes([book, _raised(bar), *[_raised(f) for f in FINGERS]])
+    assert not _check(before, gripped, bar_alone, target_box=both_box, face=face).raised(60)
+    with_book = frame_with_boxes([_raised(book), _raised(bar), *[_raised(f) for f in FINGERS]])
+    result = _check(before, gripped, with_book, target_box=both_box, face=face)
+    assert result.raised(60) and result.patch_rise_m == pytest.approx(LIFT, abs=1e-3)
+    u0, v0, u1, v1 = both_box
+    u, v = result.patch_center_uv
+    assert u0 <= u <= u1 and v0 <= v <= v1
+    # Without a top face the whole box stands in for the target, and hides the book.
+    assert not _check(before, gripped, with_book, target_box=both_box).raised(60)
+
+
+def test_the_targets_own_sides_beside_its_top_face_are_left_out():
+    # A long can lying on its side, seen from above: the top face is the crest; the flanks fall away beside
+    # it, within a centimetre, and rise with it. Beyond the hand (its ends) only the footprint leaves them out
+    # (a margin of 4 px is under 5 mm here); a neighbour lying 2 cm off the crest and lifted too is found.
+    crest = (0.0, -0.50, 0.12, 0.012, 0.06)
+    flanks = (0.0, -0.50, 0.12, 0.02, 0.045)
+    neighbour = (0.10, -0.465, 0.02, 0.012, 0.03)
+    before = frame_with_boxes([neighbour, flanks, crest])
+    gripped = frame_with_boxes([neighbour, flanks, crest, *FINGERS])
+    face = top_face_mask(before, *_box_center(pixel_box(*crest)))
+    assert face is not None
+    box = pixel_box(*crest[:3], 0.05, crest[4])  # the detection holds the neighbour too
+    raised = [_raised(flanks), _raised(crest), *[_raised(f) for f in FINGERS]]
+    alone = frame_with_boxes([neighbour, *raised])
+    assert not check_lift(before, gripped, alone, HAND, box, target_face=face, margin_px=4).raised(60)
+    both = frame_with_boxes([_raised(neighbour), *raised])
+    assert check_lift(before, gripped, both, HAND, box, target_face=face, margin_px=4).raised(60)
+
+
+def _with_leaning_bar(frame, lift=0.0, x0=-0.08, x1=0.08, half_y=0.015, z0=0.01, z1=0.07):
+    """`frame` with a bar added whose top rises from z0 at x0 to z1 at x1 (one end on the table, the other
+    on something), raised by `lift`, seen by the fake world's top-down camera."""
+    t, slope = frame.T_base_camera, (z1 - z0) / (x1 - x0)
+    v, u = np.mgrid[0 : K.height, 0 : K.width]
+    k = (u - K.cx) / K.fx
+    base = z0 + lift - slope * x0  # top height at x = 0
+    x = (t[0, 3] + k * (CAMERA_HEIGHT - base)) / (1 + k * slope)  # where the pixel's ray meets the top
+    d = CAMERA_HEIGHT - (base + slope * x)
+    y = t[1, 3] - (v - K.cy) / K.fy * d
+    on = (x >= x0) & (x <= x1) & (np.abs(y + 0.50) <= half_y)
+    depth = frame.depth_m.copy()
+    depth[on] = np.minimum(depth[on], d[on])
+    return dataclasses.replace(frame, depth_m=depth.astype(np.float32))
+
+
+def test_a_leaning_targets_whole_top_face_is_left_out():
+    # A bar with one end on the table: the level band round the grasp's centre covers its middle only, and
+    # its ends rise with it beyond the hand. The face as it leans covers it all.
+    before = _with_leaning_bar(frame_with_boxes([]))
+    gripped = _with_leaning_bar(frame_with_boxes(FINGERS))
+    lifted = _with_leaning_bar(frame_with_boxes([_raised(f) for f in FINGERS]), lift=LIFT)
+    centre = pixel_box(0.0, -0.50, 0.0, 0.0, 0.04)[:2]
+    level = top_face_mask(before, *centre)
+    face = target_face_mask(before, *centre)
+    assert level is not None and face is not None and face.sum() > 2 * level.sum()
+    box = pixel_box(0.0, -0.50, 0.03, 0.015, 0.04)  # a detection of the bar's middle
+    assert check_lift(before, gripped, lifted, HAND, box, target_face=level, margin_px=4).raised(60)
+    assert not check_lift(before, gripped, lifted, HAND, box, target_face=face, margin_px=4).raised(60)
+
+
+def _box_center(box):
+    u0, v0, u1, v1 = box
+    return (u0 + u1) / 2, (v0 + v1) / 2
 
 
 def test_frames_from_a_moved_camera_or_of_another_size_are_refused():

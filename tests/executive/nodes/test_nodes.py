@@ -27,7 +27,7 @@ from executive.nodes import (
 from executive.nodes.attempts import remember
 from executive.nodes.plan import transit_height
 from executive.nodes.select_target import risers
-from executive.nodes.verify import box_iou, set_back_entry
+from executive.nodes.verify import box_iou, riser_outside_box, set_back_entry
 from perception.types import Detection, GraspRect, StackGraph
 from tests.executive.nodes.fake_world import context, frame_with_boxes, pixel_box
 
@@ -558,6 +558,16 @@ def test_select_target_takes_what_rose_at_a_test_lift_to_rest_on_the_set_back_ob
     u1, v1 = (bx1 + bx2) / 2, (by1 + by2) / 2
     assert risers(graph, [set_back_entry(graph.detections[2].box_xyxy, (u1, v1))]) == ((1, 2),)
     assert risers(graph, [set_back_entry(graph.detections[2].box_xyxy, None)]) == ()
+
+
+def test_what_rose_inside_the_targets_own_box_names_no_riser():
+    # Outside the box (grown by the margin) what rose stuck out of an object on top; inside it, it may be an
+    # object under the target that the pads lifted too, so no relation is taken from it.
+    box = (100.0, 100.0, 200.0, 160.0)
+    assert riser_outside_box((250, 130), box, margin_px=20) == (250, 130)
+    assert riser_outside_box((215, 130), box, margin_px=20) is None
+    assert riser_outside_box((150, 130), box, margin_px=20) is None
+    assert riser_outside_box(None, box, margin_px=20) is None
 
 
 def test_verify_removed_empties_set_back_once_the_target_is_gone_even_when_a_neighbour_moved():
