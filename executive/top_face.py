@@ -35,9 +35,10 @@ SQUARE_TOLERANCE_DEG = 15.0  # a closing axis this close to one of the face's ax
 # A face that fills this much of its minimum-area rectangle (its convex hull's area) is a box's: its sides are
 # the rectangle's. A disc fills π/4 ≈ 0.79 (a can's, a plate's top): its rectangle's axes mean nothing.
 RECTANGULAR_FILL = 0.9
-# A leaning face's plane is fitted to the points this close to the pixel (horizontally and in height).
-SLOPE_RADIUS_M = 0.012
-SLOPE_MIN_POINTS = 30
+# A leaning face: the plane is fitted to the face and the face flooded again from it, at most SLOPE_REFITS times,
+# until it grows by less than SLOPE_GROWTH (a band across a slope gives the slope short: it takes a few rounds).
+SLOPE_REFITS = 8
+SLOPE_GROWTH = 1.05
 
 
 @dataclass(frozen=True)
@@ -80,9 +81,9 @@ def _flood_face(
 ) -> tuple[np.ndarray, np.ndarray, int, int] | None:
     """The face under pixel (u, v) in the window around it: its mask, the window's base-frame points, and
     the window's top-left pixel; None where there is no depth or too little of the face is seen. With
-    sloped, heights are measured from the plane through the points around the pixel (`_local_plane`), so a
-    face that leans (a bar with one end on the table) is found whole, not just the band of it level with
-    the pixel."""
+    sloped, the face may lean (a bar with one end on the table): a plane is fitted to the level band
+    round the pixel and the face flooded again within FACE_BAND_M of that plane, refitted and flooded
+    until it stops growing, so it follows the slope beyond the band level with the pixel."""
     h, w = frame.depth_m.shape
     ui, vi = int(round(u)), int(round(v))
     if not (0 <= ui < w and 0 <= vi < h) or frame.depth_m[vi, ui] <= 0:
@@ -90,32 +91,37 @@ def _flood_face(
     r = FACE_WINDOW_PX
     cam, valid, (x0, y0) = camera_points_grid(frame, window=(ui - r, vi - r, ui + r + 1, vi + r + 1))
     base = to_base(frame, cam)
-    height = base[..., 2]
-    if sloped:
-        height = height - _local_plane(base, valid, (ui - x0, vi - y0))
-    height = np.where(valid, height, -1.0).astype(np.float32)  # no reading: never part of a face
-    mask = np.zeros((height.shape[0] + 2, height.shape[1] + 2), np.uint8)
-    flags = 4 | cv2.FLOODFILL_MASK_ONLY | cv2.FLOODFILL_FIXED_RANGE | (1 << 8)
-    cv2.floodFill(height, mask, (ui - x0, vi - y0), 0, FACE_BAND_M, FACE_BAND_M, flags)
-    face = mask[1:-1, 1:-1] > 0
+    seed = (ui - x0, vi - y0)
+    face = _flood(base[..., 2], valid, seed)
+    for _ in range(SLOPE_REFITS if sloped else 0):
+        if int(face.sum()) < FACE_MIN_PIXELS:
+            break
+        wider = _flood(base[..., 2] - _plane_through(base, face), valid, seed)
+        grown = int(wider.sum()) > SLOPE_GROWTH * int(face.sum())
+        face = wider
+        if not grown:
+            break
     if int(face.sum()) < FACE_MIN_PIXELS:
         return None
     return face, base, x0, y0
 
 
-def _local_plane(base: np.ndarray, valid: np.ndarray, at: tuple[int, int]) -> np.ndarray:
-    """The height (H, W) of the plane fitted to the points within SLOPE_RADIUS_M of the point at pixel `at`
-    (seen from above) and within SLOPE_RADIUS_M of its height, at every point of `base`; the level plane
-    through the point where too few points are near it."""
-    p = base[at[1], at[0]]
-    near = valid & (np.hypot(base[..., 0] - p[0], base[..., 1] - p[1]) <= SLOPE_RADIUS_M)
-    near &= np.abs(base[..., 2] - p[2]) <= SLOPE_RADIUS_M
-    if int(near.sum()) < SLOPE_MIN_POINTS:
-        return np.full(base.shape[:2], p[2])
-    pts = base[near]
-    design = np.column_stack([pts[:, 0] - p[0], pts[:, 1] - p[1], np.ones(len(pts))])
+def _flood(height: np.ndarray, valid: np.ndarray, seed: tuple[int, int]) -> np.ndarray:
+    """The region connected to pixel `seed` whose heights lie within FACE_BAND_M of the seed's."""
+    height = np.where(valid, height, -1.0).astype(np.float32)  # no reading: never part of a face
+    mask = np.zeros((height.shape[0] + 2, height.shape[1] + 2), np.uint8)
+    flags = 4 | cv2.FLOODFILL_MASK_ONLY | cv2.FLOODFILL_FIXED_RANGE | (1 << 8)
+    cv2.floodFill(height, mask, seed, 0, FACE_BAND_M, FACE_BAND_M, flags)
+    return mask[1:-1, 1:-1] > 0
+
+
+def _plane_through(base: np.ndarray, face: np.ndarray) -> np.ndarray:
+    """The height (H, W) at every point of `base` of the plane fitted to the face's points."""
+    pts = base[face]
+    mean = pts.mean(axis=0)
+    design = np.column_stack([pts[:, 0] - mean[0], pts[:, 1] - mean[1], np.ones(len(pts))])
     (a, b, c), *_ = np.linalg.lstsq(design, pts[:, 2], rcond=None)
-    return a * (base[..., 0] - p[0]) + b * (base[..., 1] - p[1]) + c
+    return a * (base[..., 0] - mean[0]) + b * (base[..., 1] - mean[1]) + c
 
 
 def top_face_mask(frame: RGBDFrame, u: float, v: float, sloped: bool = False) -> np.ndarray | None:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from executive.grasp_geometry import grasp_pose_from_rect
-from executive.top_face import top_face
+from executive.top_face import top_face, top_face_mask
 from perception.types import GraspRect
 from tests.executive.nodes.fake_world import CAMERA_HEIGHT, K, frame_with_boxes, pixel_box
 
@@ -41,6 +41,16 @@ def test_a_square_face_has_no_direction_and_a_neighbour_of_another_height_is_not
     assert face.long_m == pytest.approx(0.05, abs=0.004) and not face.elongated
     assert not face.closes_askew(_axis(45.0))
     assert top_face(frame, *_pixel(0.05, -0.5, 0.03)).long_m == pytest.approx(0.16, abs=0.004)
+
+
+def test_a_face_followed_down_its_slope_still_stops_at_a_neighbour_of_another_height():
+    # Level faces: the sloped search fits a level plane and finds the same face, not the lower neighbour's.
+    frame = frame_with_boxes([(0.0, -0.5, 0.025, 0.025, 0.05), (0.05, -0.5, 0.025, 0.08, 0.03)])
+    level = top_face_mask(frame, *_pixel(0.0, -0.5, 0.05))
+    sloped = top_face_mask(frame, *_pixel(0.0, -0.5, 0.05), sloped=True)
+    assert level is not None and sloped is not None
+    assert sloped.sum() == pytest.approx(level.sum(), rel=0.02)
+    assert not (sloped & ~level).any()
 
 
 def test_no_face_without_depth_or_outside_the_image():
