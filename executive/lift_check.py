@@ -85,7 +85,7 @@ def target_face_mask(before: RGBDFrame, u: float, v: float) -> np.ndarray | None
     """The target's top face under the grasp's centre (u, v) in `before`: the level band of it
     (top_face_mask) and the face as it leans (sloped), together. A bar with one end on the table has a
     level band only across its middle, and the rest of it, rising with it, would look like something else;
-    the level band alone is kept where the plane fit near the centre goes astray (an edge). None where
+    the level band is kept too where the refitted plane goes astray (at an edge). None where
     neither is found."""
     level, sloped = top_face_mask(before, u, v), top_face_mask(before, u, v, sloped=True)
     if level is None or sloped is None:

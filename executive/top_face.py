@@ -14,7 +14,9 @@ to the tray (pile 3,300,043, seventeenth session).
 The face is the region of the image connected to the pixel whose points stand within FACE_BAND_M of the
 pixel's height (a box's flat top; the crest of a lying can, along its axis). Heights, not depths: seen at
 an angle, a box's side wall joins its top to the table in small depth steps. Its points in the base frame,
-seen from above, give the minimum-area rectangle whose sides are the face's axes.
+seen from above, give the minimum-area rectangle whose sides are the face's axes. The test lift's check also
+asks for the face as it leans (`sloped`: heights from a plane fitted to the face, refitted until it stops
+growing): a bar with one end on the table has a level band only across its middle.
 """
 
 from __future__ import annotations
