@@ -12,7 +12,7 @@ point by point along the same camera rays, in the base frame:
   fingers, the palm and the wrist (the hand's pose from forward kinematics), reaching down past the
   fingertips by the test lift's height;
 - pixels of the target are left out: its top face (flood-filled in `before` from the grasp's centre,
-  level or leaning: `target_face_mask`), grown by a margin for the few pixels it moves up the image as it
+  level or leaning: `top_face_mask(sloped=True)`), grown by a margin for the few pixels it moves up the image as it
   rises, and every pixel whose point in `before` lies within FOOTPRINT_MARGIN_M of the face seen from
   above (its sides, a can's flanks below its crest). Not the whole detection box: a box holds what lies
   beside and under the target too, and GrRN's boxes often hold an object it did not detect. In the
@@ -36,7 +36,6 @@ import cv2
 import numpy as np
 
 from executive.depth_points import camera_points_grid, to_base
-from executive.top_face import top_face_mask
 from robot.gripper_geometry import KG2, GripperGeometry
 from robot.types import RGBDFrame
 
@@ -79,18 +78,6 @@ def hand_mask(points_base: np.ndarray, T_base_ee: np.ndarray, geometry: GripperG
     return (np.abs(local[..., 0]) <= half_x) & (np.abs(local[..., 1]) <= half_y) & (local[..., 2] >= z_lo) & (
         local[..., 2] <= z_hi
     )
-
-
-def target_face_mask(before: RGBDFrame, u: float, v: float) -> np.ndarray | None:
-    """The target's top face under the grasp's centre (u, v) in `before`: the level band of it
-    (top_face_mask) and the face as it leans (sloped), together. A bar with one end on the table has a
-    level band only across its middle, and the rest of it, rising with it, would look like something else;
-    the level band is kept too where the refitted plane goes astray (at an edge). None where
-    neither is found."""
-    level, sloped = top_face_mask(before, u, v), top_face_mask(before, u, v, sloped=True)
-    if level is None or sloped is None:
-        return sloped if level is None else level
-    return level | sloped
 
 
 def near_footprint(points_base: np.ndarray, valid: np.ndarray, face: np.ndarray, margin_m: float) -> np.ndarray:

@@ -85,7 +85,8 @@ def _flood_face(
     the window's top-left pixel; None where there is no depth or too little of the face is seen. With
     sloped, the face may lean (a bar with one end on the table): a plane is fitted to the level band
     round the pixel and the face flooded again within FACE_BAND_M of that plane, refitted and flooded
-    until it stops growing, so it follows the slope beyond the band level with the pixel."""
+    until it stops growing, so it follows the slope beyond the band level with the pixel; the level band
+    is kept too (where the refitted plane goes astray, at an edge, it is all there is)."""
     h, w = frame.depth_m.shape
     ui, vi = int(round(u)), int(round(v))
     if not (0 <= ui < w and 0 <= vi < h) or frame.depth_m[vi, ui] <= 0:
@@ -94,18 +95,27 @@ def _flood_face(
     cam, valid, (x0, y0) = camera_points_grid(frame, window=(ui - r, vi - r, ui + r + 1, vi + r + 1))
     base = to_base(frame, cam)
     seed = (ui - x0, vi - y0)
-    face = _flood(base[..., 2], valid, seed)
-    for _ in range(SLOPE_REFITS if sloped else 0):
-        if int(face.sum()) < FACE_MIN_PIXELS:
-            break
+    level = _flood(base[..., 2], valid, seed)
+    if int(level.sum()) < FACE_MIN_PIXELS:
+        return None
+    if sloped:
+        return level | _follow_slope(base, valid, seed, level), base, x0, y0
+    return level, base, x0, y0
+
+
+def _follow_slope(base: np.ndarray, valid: np.ndarray, seed: tuple[int, int], level: np.ndarray) -> np.ndarray:
+    """The face flooded from `seed` within FACE_BAND_M of the plane fitted to it, refitted until it grows by
+    less than SLOPE_GROWTH (at most SLOPE_REFITS times); nothing where a flood finds too little of it."""
+    face = level
+    for _ in range(SLOPE_REFITS):
         wider = _flood(base[..., 2] - _plane_through(base, face), valid, seed)
+        if int(wider.sum()) < FACE_MIN_PIXELS:
+            return np.zeros_like(level)
         grown = int(wider.sum()) > SLOPE_GROWTH * int(face.sum())
         face = wider
         if not grown:
             break
-    if int(face.sum()) < FACE_MIN_PIXELS:
-        return None
-    return face, base, x0, y0
+    return face
 
 
 def _flood(height: np.ndarray, valid: np.ndarray, seed: tuple[int, int]) -> np.ndarray:
@@ -128,7 +138,7 @@ def _plane_through(base: np.ndarray, face: np.ndarray) -> np.ndarray:
 
 def top_face_mask(frame: RGBDFrame, u: float, v: float, sloped: bool = False) -> np.ndarray | None:
     """The pixels (a mask the size of the image) of the face under pixel (u, v); None as for top_face.
-    sloped: the face may lean (see `_flood_face`)."""
+    sloped: the face may lean, and is followed down its slope as well (see `_flood_face`)."""
     flooded = _flood_face(frame, u, v, sloped)
     if flooded is None:
         return None

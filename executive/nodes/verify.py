@@ -8,7 +8,8 @@ import numpy as np
 from py_trees.common import Status
 
 from executive.bt import InoutPort, InputPort, Node
-from executive.lift_check import check_lift, target_face_mask
+from executive.lift_check import check_lift
+from executive.top_face import top_face_mask
 from perception.types import GraspRect, StackGraph
 from robot.types import RGBDFrame
 
@@ -95,7 +96,7 @@ class VerifyLiftedAlone(Node):
         try:
             result = check_lift(
                 before, self.get_input("gripped"), self.get_input("lifted"), T_ee, box,
-                target_face=target_face_mask(before, grasp.cx, grasp.cy), min_rise=self.get_input("min_rise"),
+                target_face=top_face_mask(before, grasp.cx, grasp.cy, sloped=True), min_rise=self.get_input("min_rise"),
                 max_rise=self.get_input("max_rise"), margin_px=self.get_input("margin_px"),
             )
         except ValueError as e:

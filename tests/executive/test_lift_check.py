@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from executive.lift_check import check_lift, target_face_mask
+from executive.lift_check import check_lift
 from executive.top_face import top_face_mask
 from robot.grasp_pose import top_down_grasp
 from tests.executive.nodes.fake_world import CAMERA_HEIGHT, K, frame_with_boxes, pixel_box
@@ -162,7 +162,7 @@ def test_a_leaning_targets_whole_top_face_is_left_out():
     lifted = _with_leaning_bar(frame_with_boxes([_raised(f) for f in FINGERS]), lift=LIFT)
     centre = pixel_box(0.0, -0.50, 0.0, 0.0, 0.04)[:2]
     level = top_face_mask(before, *centre)
-    face = target_face_mask(before, *centre)
+    face = top_face_mask(before, *centre, sloped=True)
     assert level is not None and face is not None and face.sum() > 2 * level.sum()
     box = pixel_box(0.0, -0.50, 0.03, 0.015, 0.04)  # a detection of the bar's middle
     assert check_lift(before, gripped, lifted, HAND, box, target_face=level, margin_px=4).raised(60)
