@@ -44,20 +44,36 @@
     </RetryUntilSuccessful>
   </BehaviorTree>
 
-  <!-- Try up to 6 objects, highest first, and up to 3 grasps on each, until one plans. -->
+  <!-- Try up to 6 objects, highest first, and up to 3 grasps on each, until one plans: first with each grasp's centre
+       where the rectangle puts it (turned, widened or leaning as needed); only when no object has such a grasp, the
+       same search again with centres moved along the pads (shifts), which disturb neighbours more often. -->
   <BehaviorTree ID="PlanSecurePick">
-    <RetryUntilSuccessful name="NextTarget" num_attempts="6">
-      <Sequence>
-        <SelectTopmost graph="{graph}" frame="{frame}" target="{target}"/>
-        <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
-          <Sequence>
-            <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
-            <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" shifts="0.01;0.02" square="20"/>
-            <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" plan="{plan}"/>
-          </Sequence>
-        </RetryUntilSuccessful>
-      </Sequence>
-    </RetryUntilSuccessful>
+    <Fallback name="CentredFirst">
+      <RetryUntilSuccessful name="NextTarget" num_attempts="6">
+        <Sequence>
+          <SelectTopmost graph="{graph}" frame="{frame}" target="{target}"/>
+          <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
+            <Sequence>
+              <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
+              <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" square="20"/>
+              <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" plan="{plan}"/>
+            </Sequence>
+          </RetryUntilSuccessful>
+        </Sequence>
+      </RetryUntilSuccessful>
+      <RetryUntilSuccessful name="NextTargetShifted" num_attempts="6">
+        <Sequence>
+          <SelectTopmost graph="{graph}" frame="{frame}" target="{target}" tried="{tried_targets_shifted}"/>
+          <RetryUntilSuccessful name="NextGraspShifted" num_attempts="3">
+            <Sequence>
+              <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true" tried="{tried_grasps_shifted}"/>
+              <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" shifts="0.01;0.02" square="20"/>
+              <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" plan="{plan}"/>
+            </Sequence>
+          </RetryUntilSuccessful>
+        </Sequence>
+      </RetryUntilSuccessful>
+    </Fallback>
   </BehaviorTree>
   <TreeNodesModel>
     <Condition ID="AnyDetected">
