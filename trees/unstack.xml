@@ -5,11 +5,11 @@
      rectangle too narrow for its object is widened by up to 25 mm until the pads clear it (CSL-YOLO's
      widths run short). CSL-YOLO's rectangles are kept down to objectness 0.1: at the default 0.25 many
      uncovered objects had no rectangle at all, and each rectangle still has to pass the depth checks of
-     ComputeGraspPose before the arm moves. When a rectangle does not fit even widened, closing axes turned
-     about its centre are searched, each at the narrowest opening the depth image allows (CSL-YOLO's
-     centres are better than its angles and widths). Only when no candidate has a grasp at its rectangle's centre
-     is the search repeated with centres moved along the pads (shifts): a moved centre disturbed a neighbour in 5
-     of 54 picks, four times the rate of the others (11 of 461). An object under a higher detection whose box overlaps
+     ComputeGraspPose before the arm moves. When no candidate's rectangle fits even widened, closing axes turned
+     about the centres are searched, each at the narrowest opening the depth image allows (CSL-YOLO's
+     centres are better than its angles and widths), and only then centres moved along the pads (shifts):
+     in the twenty-first session's run a moved centre disturbed a neighbour in 5 of 54 picks, four times the
+     rate of the others (11 of 461), and in the twenty-second session's a turned axis in 5 of 87. An object under a higher detection whose box overlaps
      it counts as covered even when GrRN saw no relation (rise="0.02", from the depth image). A rectangle
      that lies as much (or more) inside a smaller detection's box is left to that object (exclusive): its
      fingers would close on the neighbour. Where the depth image shows the top surface leaning 20-40°
@@ -63,11 +63,24 @@
     </RetryUntilSuccessful>
   </BehaviorTree>
 
-  <!-- Try up to 6 uncovered objects, and up to 3 grasps on each, until one plans: first with each grasp's centre
-       where the rectangle puts it (turned, widened or leaning as needed); only when no object has such a grasp, the
-       same search again with centres moved along the pads (shifts), which disturb neighbours more often. -->
+  <!-- Try up to 6 uncovered objects, and up to 3 grasps on each, until one plans, in three passes over the
+       candidates: the rectangles as detected (widened, squared to a box or leaning as needed); then with closing axes
+       turned about their centres (turns); then with centres moved along the pads as well (shifts). The later passes
+       disturbed neighbours more often; each pass has its own tried keys, so it sees every candidate again. -->
   <BehaviorTree ID="PlanSecurePick">
-    <Fallback name="CentredFirst">
+    <Fallback name="AsDetectedFirst">
+      <RetryUntilSuccessful name="NextTargetAsDetected" num_attempts="6">
+        <Sequence>
+          <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35" prefer="height" rise="0.02" deadlock="highest" tried="{tried_targets_plain}"/>
+          <RetryUntilSuccessful name="NextGraspAsDetected" num_attempts="3">
+            <Sequence>
+              <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true" tried="{tried_grasps_plain}"/>
+              <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" lean="40" square="20"/>
+              <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" plan="{plan}"/>
+            </Sequence>
+          </RetryUntilSuccessful>
+        </Sequence>
+      </RetryUntilSuccessful>
       <RetryUntilSuccessful name="NextTarget" num_attempts="6">
         <Sequence>
           <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35" prefer="height" rise="0.02" deadlock="highest"/>

@@ -44,11 +44,24 @@
     </RetryUntilSuccessful>
   </BehaviorTree>
 
-  <!-- Try up to 6 objects, highest first, and up to 3 grasps on each, until one plans: first with each grasp's centre
-       where the rectangle puts it (turned, widened or leaning as needed); only when no object has such a grasp, the
-       same search again with centres moved along the pads (shifts), which disturb neighbours more often. -->
+  <!-- Try up to 6 objects, highest first, and up to 3 grasps on each, until one plans, in three passes over the
+       candidates: the rectangles as detected (widened, squared to a box or leaning as needed); then with closing axes
+       turned about their centres (turns); then with centres moved along the pads as well (shifts). The later passes
+       disturbed neighbours more often; each pass has its own tried keys, so it sees every candidate again. -->
   <BehaviorTree ID="PlanSecurePick">
-    <Fallback name="CentredFirst">
+    <Fallback name="AsDetectedFirst">
+      <RetryUntilSuccessful name="NextTargetAsDetected" num_attempts="6">
+        <Sequence>
+          <SelectTopmost graph="{graph}" frame="{frame}" target="{target}" tried="{tried_targets_plain}"/>
+          <RetryUntilSuccessful name="NextGraspAsDetected" num_attempts="3">
+            <Sequence>
+              <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true" tried="{tried_grasps_plain}"/>
+              <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" lean="40" square="20"/>
+              <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" plan="{plan}"/>
+            </Sequence>
+          </RetryUntilSuccessful>
+        </Sequence>
+      </RetryUntilSuccessful>
       <RetryUntilSuccessful name="NextTarget" num_attempts="6">
         <Sequence>
           <SelectTopmost graph="{graph}" frame="{frame}" target="{target}"/>

@@ -1,5 +1,6 @@
-"""The shipped learned trees' `PlanSecurePick`: grasp centres moved along the pads (`shifts`) only when no candidate
-has a grasp at its rectangle's centre. The tree file is loaded as shipped; the four planning nodes are stand-ins
+"""The shipped learned trees' `PlanSecurePick`: closing axes turned about the rectangle's centre (`turns`) only when no
+candidate's rectangle fits as detected, and centres moved along the pads (`shifts`) only when no turned axis fits
+either. The tree file is loaded as shipped; the four planning nodes are stand-ins
 with the real ports, so what is checked is the order the tree asks for grasps in."""
 
 from __future__ import annotations
@@ -49,17 +50,19 @@ class OneRectangleEach(SelectGrasp):
 
 
 class FitsWhereTold(ComputeGraspPose):
-    """A grasp fits at the rectangle's centre on the objects in `centred`, and only with the centre moved on those in
-    `shifted`; every call is recorded as (target, shifts offered)."""
+    """A grasp fits on the objects in `fits[kind]`, kind "as_detected", "turned" or "shifted": the least search that
+    finds it (a search with shifts also turns, as the trees' does); every call is recorded as (target, search)."""
 
-    centred: set[int] = set()
-    shifted: set[int] = set()
-    calls: list[tuple[int, bool]] = []
+    fits: dict[str, set[int]] = {}
+    calls: list[tuple[int, str]] = []
 
     def update(self) -> Status:
-        target, shifts = self.get_input("target"), bool(self.get_input("shifts"))
-        self.calls.append((target, shifts))
-        if target in self.centred or (shifts and target in self.shifted):
+        target = self.get_input("target")
+        search = "shifted" if self.get_input("shifts") else "turned" if self.get_input("turns") else "as_detected"
+        self.calls.append((target, search))
+        allowed = {"as_detected": ("as_detected",), "turned": ("as_detected", "turned"),
+                   "shifted": ("as_detected", "turned", "shifted")}[search]
+        if any(target in self.fits.get(kind, set()) for kind in allowed):
             self.set_output("grasp_pose", top_down_grasp((0.0, -0.5, 0.05), 0.0))
             self.set_output("opening", 0.085)
             return Status.SUCCESS
@@ -71,12 +74,12 @@ class AlwaysPlans(PlanPick):
         return Status.SUCCESS
 
 
-def _plan(tree_file: str, tmp_path: Path, centred: set[int], shifted: set[int]):
+def _plan(tree_file: str, tmp_path: Path, **fits: set[int]):
     registry = NodeRegistry()
     stand_ins = {SelectTarget: FirstUncovered, SelectTopmost: Highest, SelectGrasp: OneRectangleEach,
                  ComputeGraspPose: FitsWhereTold, PlanPick: AlwaysPlans}
     registry.register_all(stand_ins.get(cls, cls) for cls in NODES)
-    FitsWhereTold.centred, FitsWhereTold.shifted, FitsWhereTold.calls = centred, shifted, []
+    FitsWhereTold.fits, FitsWhereTold.calls = fits, []
     test_file = tmp_path / "plan.xml"
     test_file.write_text(
         '<root BTCPP_format="4" main_tree_to_execute="Test">\n'
@@ -94,17 +97,21 @@ def _plan(tree_file: str, tmp_path: Path, centred: set[int], shifted: set[int]):
 
 
 @pytest.mark.parametrize("tree_file", ["unstack.xml", "unstack_topmost_learned.xml"])
-def test_a_centred_grasp_on_the_next_candidate_beats_a_moved_centre_on_the_first(tree_file, tmp_path):
-    status, target, calls = _plan(tree_file, tmp_path, centred={1}, shifted={0, 1})
+def test_a_grasp_as_detected_on_the_next_candidate_beats_a_turned_or_moved_one_on_the_first(tree_file, tmp_path):
+    status, target, calls = _plan(tree_file, tmp_path, as_detected={1}, turned={0}, shifted={0})
     assert status == Status.SUCCESS and target == 1
-    assert calls == [(0, False), (1, False)]
+    assert calls == [(0, "as_detected"), (1, "as_detected")]
+    # Nothing as detected: a turned axis on the second candidate beats a moved centre on the first.
+    status, target, calls = _plan(tree_file, tmp_path, turned={1}, shifted={0})
+    assert status == Status.SUCCESS and target == 1
+    assert calls == [(0, "as_detected"), (1, "as_detected"), (0, "turned"), (1, "turned")]
 
 
 @pytest.mark.parametrize("tree_file", ["unstack.xml", "unstack_topmost_learned.xml"])
-def test_centres_move_only_once_no_candidate_has_a_centred_grasp(tree_file, tmp_path):
-    status, target, calls = _plan(tree_file, tmp_path, centred=set(), shifted={0})
+def test_centres_move_only_once_no_candidate_fits_turned(tree_file, tmp_path):
+    status, target, calls = _plan(tree_file, tmp_path, shifted={0})
     assert status == Status.SUCCESS and target == 0
-    # Every candidate centred first; then the second pass sees both candidates again, the first one first.
-    assert calls[:2] == [(0, False), (1, False)] and calls[-1] == (0, True)
-    status, _, calls = _plan(tree_file, tmp_path, centred=set(), shifted=set())
-    assert status == Status.FAILURE and {c for c in calls if c[1]} == {(0, True), (1, True)}
+    # Each pass sees both candidates again, the first one first.
+    assert calls == [(0, "as_detected"), (1, "as_detected"), (0, "turned"), (1, "turned"), (0, "shifted")]
+    status, _, calls = _plan(tree_file, tmp_path)
+    assert status == Status.FAILURE and calls[-2:] == [(0, "shifted"), (1, "shifted")]
