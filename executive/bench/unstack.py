@@ -19,6 +19,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from executive.bench.paired import bootstrap_ratio_ci
 from executive.bench.unstack_report import GRASP_KINDS, TARGET_KINDS, piles_without
 from executive.commands.options import DEFAULT_MAX_TICKS, parse_range, positive, writable_dir
 from executive.errors import UsageError
@@ -70,6 +71,10 @@ def aggregate(records: list[dict]) -> dict:
     return {
         "cleared_rate": sum(r["cleared"] for r in records) / len(records),
         "insecure_pick_rate": sum(r["insecure_picks"] for r in records) / picks if picks else 0.0,
+        # whole piles resampled (a pile's picks are not independent); `bench compare` pairs two trees' runs
+        "insecure_pick_rate_ci95": bootstrap_ratio_ci(
+            [r["insecure_picks"] for r in records], [r["picks"] for r in records]
+        ),
         "failed_grasp_rate": sum(r["failed_grasps"] for r in records) / picks if picks else 0.0,
         "wall_s_per_object": sum(r["wall_s"] for r in records) / removed if removed else None,
         "sim_s_per_object": sum(r["sim_s"] for r in records) / removed if removed else None,

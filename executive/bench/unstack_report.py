@@ -24,7 +24,7 @@ def markdown_table(result: dict) -> str:
     for tree, a in result["trees"].items():
         rows.append(
             f"| `{Path(tree).name}` | {a['episodes']} | {a['cleared_rate']:.0%} | {a['removed']}/{a['objects']} | "
-            f"{a['insecure_picks']}/{a['picks']} ({a['insecure_pick_rate']:.1%}) | "
+            f"{a['insecure_picks']}/{a['picks']} ({a['insecure_pick_rate']:.1%}{_ci95(a)}) | "
             f"{a['insecure_picks_on_piles_with_secure_order']} ({piles_without(a['piles_without_secure_order'])}) | "
             f"{a['failed_grasps']}/{a['picks']} ({a['failed_grasp_rate']:.1%}) | {a['retries']} | {a['ticks']} | "
             f"{(a['sim_s_per_object'] or 0):.1f} | {(a['wall_s_per_object'] or 0):.1f} |"
@@ -55,6 +55,12 @@ def markdown_table(result: dict) -> str:
     rows += _left_table(result)
     rows += _set_back_table(result)
     return "\n".join(rows) + "\n"
+
+
+def _ci95(a: dict) -> str:
+    """'; 95 % 1.6–4.3%' when the run recorded the interval (piles resampled), else nothing."""
+    ci = a.get("insecure_pick_rate_ci95")
+    return f"; 95 % {ci[0]:.1%}–{ci[1]:.1%}" if ci else ""
 
 
 def _set_back_table(result: dict) -> list[str]:

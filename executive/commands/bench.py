@@ -1,4 +1,4 @@
-"""`executive bench dataset|planning|latency|scaling|unstack|logging`: speed and accuracy, as JSON."""
+"""`executive bench dataset|planning|latency|scaling|unstack|compare|logging`: speed and accuracy, as JSON."""
 
 from executive.commands._dispatch import register_group
 
@@ -8,6 +8,7 @@ BENCHMARKS = {
     "latency": "executive.bench.latency",
     "scaling": "executive.bench.scaling",
     "unstack": "executive.bench.unstack",
+    "compare": "executive.bench.compare",
     "logging": "executive.bench.logging_overhead",
 }
 

@@ -22,6 +22,8 @@ def test_two_scene_smoke_run(tmp_path, capsys):
     for key in ("cleared_rate", "insecure_pick_rate", "failed_grasp_rate"):
         assert 0.0 <= a[key] <= 1.0
     assert a["picks"] >= a["removed"] > 0 and a["wall_s_per_object"] > 0
+    lo, hi = a["insecure_pick_rate_ci95"]
+    assert 0.0 <= lo <= a["insecure_pick_rate"] <= hi <= 1.0
     assert 0 <= a["insecure_picks_on_piles_with_secure_order"] <= a["insecure_picks"]
     records = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert [r["seed"] for r in records] == [3_000_000, 3_000_001]
@@ -82,6 +84,7 @@ def test_the_table_counts_piles_without_a_secure_order_in_words():
              "ticks": 10, "sim_s_per_object": 1.0, "wall_s_per_object": 1.0}
         return markdown_table({"trees": {"trees/unstack_oracle.xml": a}})
 
+    assert "| 0/3 (0.0%) |" in row(1)  # a run recorded before the interval was kept shows none
     assert "(1 pile has none)" in row(1)
     assert "(0 piles have none)" in row(0) and "(2 piles have none)" in row(2)
 
@@ -172,6 +175,8 @@ def test_objects_left_and_piles_done_not_cleared_add_up_over_episodes():
     a = aggregate(records)
     assert a["objects_left"] == {"pile": 1, "hand": 1, "table": 1, "floor": 0}
     assert a["piles_done_not_cleared"] == 1
+    assert a["insecure_pick_rate_ci95"] == (0.0, 0.0)  # nothing insecure on any resampled set of piles
+    assert "0/12 (0.0%; 95 % 0.0%–0.0%)" in markdown_table({"trees": {"trees/unstack.xml": a}})
     assert "| `unstack.xml` | 1 | 1 | 1 | 0 | 1 |" in markdown_table({"trees": {"trees/unstack.xml": a}})
 
 

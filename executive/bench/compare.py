@@ -1,0 +1,151 @@
+"""`executive bench compare RUN RUN…`: are two trees' safety numbers on the same piles really different?
+
+Reads the per-episode records that `executive bench unstack --out DIR` writes (DIR/episodes.jsonl), one
+or more trees per run, and compares every tree with the first one found (the baseline) on the piles both
+ran: per tree, 95 % intervals of the insecure-pick rate and the cleared rate with whole piles resampled;
+per pair, the difference in insecure picks pile by pile, its interval, and exact sign tests (insecure
+picks; piles cleared by one tree only). No episode is run; the records are only read.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from executive.bench.paired import bootstrap_ratio_ci, bootstrap_sum_ci, sign_test_p
+from executive.errors import UsageError
+
+RECORDS = "episodes.jsonl"
+FIELDS = ("tree", "seed", "objects", "cleared", "picks", "insecure_picks")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "compare", help="paired statistics of `bench unstack --out` runs on the same piles (no episode is run)"
+    )
+    p.add_argument("runs", nargs="+", help=f"directories written by `bench unstack --out` (or their {RECORDS})")
+    p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap resampling")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run)
+
+
+def load_series(paths: list[str]) -> dict[str, dict[int, dict]]:
+    """{label: {seed: record}} for every tree in every run, in the order found. A label is the tree
+    file's name, or RUN/name where two runs hold the same tree. UsageError names the file and line."""
+    found: list[tuple[str, str, dict[int, dict]]] = []
+    for path in paths:
+        file = Path(path) / RECORDS if Path(path).is_dir() else Path(path)
+        if not file.is_file():
+            raise UsageError(f"{path}: no {RECORDS} (expected a directory written by `executive bench unstack --out`)")
+        by_tree: dict[str, dict[int, dict]] = {}
+        for n, line in enumerate(file.read_text().splitlines(), start=1):
+            if not line.strip():
+                continue
+            try:
+                r = json.loads(line)
+            except json.JSONDecodeError as e:
+                raise UsageError(f"{file}:{n}: not a JSON record ({e.msg})") from None
+            missing = [k for k in FIELDS if not isinstance(r, dict) or k not in r]
+            if missing:
+                raise UsageError(f"{file}:{n}: the record has no {', '.join(missing)}")
+            by_tree.setdefault(Path(r["tree"]).name, {})[int(r["seed"])] = r
+        if not by_tree:
+            raise UsageError(f"{file}: no episode records")
+        found += [(path, tree, episodes) for tree, episodes in by_tree.items()]
+    names = [tree for _, tree, _ in found]
+    series = {}
+    for path, tree, episodes in found:
+        label = tree if names.count(tree) == 1 else f"{Path(path).name}/{tree}"
+        if label in series:
+            raise UsageError(f"{path}: {tree} is given twice")
+        series[label] = episodes
+    if len(series) < 2:
+        raise UsageError(f"{', '.join(paths)}: one tree only ({names[0]}); compare needs two")
+    return series
+
+
+def summarize(episodes: list[dict], seed: int) -> dict:
+    """One tree's totals with pile-resampled 95 % intervals."""
+    picks = [r["picks"] for r in episodes]
+    insecure = [r["insecure_picks"] for r in episodes]
+    cleared = [float(bool(r["cleared"])) for r in episodes]
+    return {
+        "piles": len(episodes),
+        "cleared": int(sum(cleared)),
+        "cleared_rate": sum(cleared) / len(episodes),
+        "cleared_rate_ci95": bootstrap_ratio_ci(cleared, [1.0] * len(episodes), seed),
+        "picks": sum(picks),
+        "insecure_picks": sum(insecure),
+        "insecure_pick_rate": sum(insecure) / sum(picks) if sum(picks) else 0.0,
+        "insecure_pick_rate_ci95": bootstrap_ratio_ci(insecure, picks, seed),
+    }
+
+
+def paired(baseline: dict[int, dict], tree: dict[int, dict], labels: tuple[str, str], seed: int) -> dict:
+    """tree against baseline on the piles both ran. UsageError when they share no pile, or when a seed
+    holds a different number of objects in each (not the same piles: another --objects)."""
+    seeds = sorted(set(baseline) & set(tree))
+    if not seeds:
+        raise UsageError(f"{labels[0]} and {labels[1]} ran no pile in common (compare their --seed and --scenes)")
+    for s in seeds:
+        if baseline[s]["objects"] != tree[s]["objects"]:
+            raise UsageError(
+                f"pile {s}: {baseline[s]['objects']} objects for {labels[0]}, {tree[s]['objects']} for {labels[1]}: "
+                "not the same piles (another --objects?)"
+            )
+    diff = [tree[s]["insecure_picks"] - baseline[s]["insecure_picks"] for s in seeds]
+    more, fewer = sum(d > 0 for d in diff), sum(d < 0 for d in diff)
+    only_tree = sum(bool(tree[s]["cleared"]) and not baseline[s]["cleared"] for s in seeds)
+    only_base = sum(bool(baseline[s]["cleared"]) and not tree[s]["cleared"] for s in seeds)
+    return {
+        "baseline": labels[0],
+        "tree": labels[1],
+        "piles": len(seeds),
+        "baseline_on_these_piles": summarize([baseline[s] for s in seeds], seed),
+        "tree_on_these_piles": summarize([tree[s] for s in seeds], seed),
+        "insecure_picks_difference": sum(diff),
+        "insecure_picks_difference_ci95": bootstrap_sum_ci(diff, seed),
+        "piles_with_more_insecure_picks": more,
+        "piles_with_fewer_insecure_picks": fewer,
+        "insecure_sign_test_p": sign_test_p(more, fewer),
+        "cleared_only_by_tree": only_tree,
+        "cleared_only_by_baseline": only_base,
+        "cleared_sign_test_p": sign_test_p(only_tree, only_base),
+    }
+
+
+def compare(paths: list[str], seed: int = 0) -> dict:
+    series = load_series(paths)
+    labels = list(series)
+    return {
+        "trees": {label: summarize(list(series[label].values()), seed) for label in labels},
+        "pairs": [paired(series[labels[0]], series[b], (labels[0], b), seed) for b in labels[1:]],
+        "bootstrap_seed": seed,
+    }
+
+
+def _interval(ci: tuple[float, float], percent: bool = True) -> str:
+    return f"{ci[0]:.1%} – {ci[1]:.1%}" if percent else f"{ci[0]:+.0f} … {ci[1]:+.0f}"
+
+
+def run(args) -> int:
+    result = compare(args.runs, args.seed)
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    for label, a in result["trees"].items():
+        print(
+            f"{label}: {a['piles']} piles, cleared {a['cleared_rate']:.0%} ({_interval(a['cleared_rate_ci95'])}), "
+            f"insecure picks {a['insecure_picks']}/{a['picks']} = {a['insecure_pick_rate']:.1%} "
+            f"({_interval(a['insecure_pick_rate_ci95'])})"
+        )
+    for p in result["pairs"]:
+        print(
+            f"{p['tree']} against {p['baseline']} on {p['piles']} common piles: insecure picks "
+            f"{p['insecure_picks_difference']:+d} ({_interval(p['insecure_picks_difference_ci95'], percent=False)}), "
+            f"more on {p['piles_with_more_insecure_picks']} piles, fewer on {p['piles_with_fewer_insecure_picks']} "
+            f"(sign test p = {p['insecure_sign_test_p']:.2f}); cleared by it only {p['cleared_only_by_tree']}, "
+            f"by the baseline only {p['cleared_only_by_baseline']} (p = {p['cleared_sign_test_p']:.2f})"
+        )
+    print("(95 % intervals with whole piles resampled; the differences are tree minus baseline)")
+    return 0
