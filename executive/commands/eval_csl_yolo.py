@@ -1,6 +1,6 @@
 """`executive eval csl-yolo`: the rectangle metric (image-wise and object-wise top-1) on a dataset.
 
-    executive eval csl-yolo --data DIR [--weights FILE] [--json]
+    executive eval csl-yolo --data DIR [--weights FILE | --ground-truth all|one-per-object] [--json]
 
 prints {"image_top1": …, "object_top1": …, "images": n, "objects": m} with --json, a table otherwise.
 """
@@ -25,6 +25,9 @@ def register(subparsers) -> None:
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
     parser.add_argument("--record", action="store_true",
                         help="also store the result in the weights' JSON card under the dataset's split name")
+    parser.add_argument("--ground-truth", default="", choices=("", "all", "one-per-object"), metavar="MODE",
+                        help="score the labelled rectangles instead of a network (all: every one, equal scores; "
+                        "one-per-object: one per object, in as few other boxes as possible): the metric's ceiling")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)
 
@@ -45,14 +48,19 @@ def run(args: argparse.Namespace) -> int:
         index = DatasetIndex.load(args.data)
     except ValueError as e:
         raise UsageError(f"--data: {e}") from None
+    if args.ground_truth and (args.weights or args.record):
+        raise UsageError("--ground-truth scores the labels, not a network: leave out --weights and --record")
     weights = Path(args.weights) if args.weights else DEFAULT_WEIGHTS
     torch.set_num_threads(args.threads)
+    detector = None
+    if not args.ground_truth:
+        try:
+            detector = GraspDetector.load(weights, conf_threshold=args.conf, iou_threshold=args.nms_iou)
+        except ValueError as e:
+            raise UsageError(f"--weights: {e}") from None
     try:
-        detector = GraspDetector.load(weights, conf_threshold=args.conf, iou_threshold=args.nms_iou)
-    except ValueError as e:
-        raise UsageError(f"--weights: {e}") from None
-    try:
-        result = evaluate(detector, args.data, limit=args.limit, progress=not args.quiet)
+        result = evaluate(detector, args.data, limit=args.limit, progress=not args.quiet,
+                          ground_truth=args.ground_truth)
     except ValueError as e:
         raise UsageError(f"--data: {e}") from None
     if args.record:

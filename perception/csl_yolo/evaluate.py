@@ -7,13 +7,17 @@ from pathlib import Path
 
 from perception.csl_yolo.data import load_scene_truth, read_rgb
 from perception.csl_yolo.detector import GraspDetector
+from perception.csl_yolo.truth_predictions import truth_predictions
 from perception.dataset.layout import DatasetIndex
 from perception.metrics.grasp import GraspScore
 
 
-def evaluate(detector: GraspDetector, root: str | Path, limit: int = 0, progress: bool = True) -> dict:
+def evaluate(detector: GraspDetector | None, root: str | Path, limit: int = 0, progress: bool = True,
+             ground_truth: str = "") -> dict:
     """{"image_top1", "object_top1", "images", "objects"} over the dataset's scenes (the first
-    `limit` if > 0). ValueError names the dataset file that could not be read."""
+    `limit` if > 0). With `ground_truth` (a mode of perception.csl_yolo.truth_predictions) the labels
+    themselves are scored instead of the detector's predictions: the metric's ceiling on the data.
+    ValueError names the dataset file that could not be read."""
     from tqdm import tqdm
 
     root = Path(root)
@@ -23,6 +27,6 @@ def evaluate(detector: GraspDetector, root: str | Path, limit: int = 0, progress
     score = GraspScore()
     for sid in tqdm(scene_ids, desc="eval csl-yolo", disable=not progress, file=sys.stderr, dynamic_ncols=True):
         truth = load_scene_truth(root, sid)
-        preds = detector.predict(read_rgb(truth.image))
+        preds = truth_predictions(truth, ground_truth) if ground_truth else detector.predict(read_rgb(truth.image))
         score.add(preds, [(o.box_xyxy, o.rects) for o in truth.objects])
     return score.result()

@@ -79,3 +79,13 @@ def test_eval_bad_weights_and_data(data, tmp_path):
     args = parse(eval_csl_yolo, ["--data", str(tmp_path), "--weights", str(bad)])
     with pytest.raises(UsageError, match="--data"):
         args.func(args)
+
+
+def test_eval_scores_the_labels_themselves_with_ground_truth(data, tmp_path, capsys):
+    args = parse(eval_csl_yolo, ["--data", str(data), "--ground-truth", "one-per-object", "--json", "--quiet"])
+    assert args.func(args) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["images"] == 2 and result["objects"] == 5 and result["image_top1"] == 1.0
+    args = parse(eval_csl_yolo, ["--data", str(data), "--ground-truth", "all", "--weights", str(tmp_path / "w")])
+    with pytest.raises(UsageError, match="--ground-truth scores the labels"):
+        args.func(args)
