@@ -14,7 +14,7 @@ from perception.metrics.grasp import GraspScore
 
 def evaluate(detector: GraspDetector | None, root: str | Path, limit: int = 0, progress: bool = True,
              ground_truth: str = "") -> dict:
-    """{"image_top1", "object_top1", "images", "objects"} over the dataset's scenes (the first
+    """{"image_top1", "object_top1", "images", "objects", "objects_by_outcome"} over the dataset's scenes (the first
     `limit` if > 0). With `ground_truth` (a mode of perception.csl_yolo.truth_predictions) the labels
     themselves are scored instead of the detector's predictions: the metric's ceiling on the data.
     ValueError names the dataset file that could not be read."""
@@ -29,4 +29,4 @@ def evaluate(detector: GraspDetector | None, root: str | Path, limit: int = 0, p
         truth = load_scene_truth(root, sid)
         preds = truth_predictions(truth, ground_truth) if ground_truth else detector.predict(read_rgb(truth.image))
         score.add(preds, [(o.box_xyxy, o.rects) for o in truth.objects])
-    return score.result()
+    return {**score.result(), "objects_by_outcome": score.outcomes()}

@@ -11,12 +11,14 @@ object_top1: per ground-truth object, the highest-scoring prediction associated 
 K(o, g) = area(box_o ∩ g) / area(g) > 0.5 is correct if it matches one of that object's
 rectangles; an object with no associated prediction counts as a miss.
 Images (objects) without ground-truth rectangles are left out of the counts.
+
+GraspScore.outcomes() says why each object scored as it did (see OUTCOMES).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 from perception.csl_yolo.rotated import rotated_iou
 from perception.grasp_association import ASSOCIATION_THRESHOLD, grasp_object_overlap
@@ -25,6 +27,12 @@ from perception.types import GraspRect
 
 ANGLE_TOLERANCE_DEG = 30.0  # inclusive: a difference of exactly 30° passes
 JACCARD_THRESHOLD = 0.25  # exclusive: the IoU must exceed it
+
+# Per object, what its best-scoring associated prediction was: correct; a correct grasp of a neighbour
+# (whose rectangle lies more than half inside this object's box too); one that would be correct turned to
+# the angle of one of this object's rectangles (right place, wrong angle); one in the wrong place (or of
+# the wrong size); or none at all.
+OUTCOMES = ("correct", "neighbours_grasp", "wrong_angle", "wrong_place", "none")
 
 
 def rectangle_correct(pred: GraspRect, truth: GraspRect) -> bool:
@@ -36,6 +44,20 @@ def rectangle_correct(pred: GraspRect, truth: GraspRect) -> bool:
 
 def matches_any(pred: GraspRect, truths: Sequence[GraspRect]) -> bool:
     return any(rectangle_correct(pred, t) for t in truths)
+
+
+def object_outcome(preds: Sequence[GraspRect], box_xyxy: Sequence[float], truths: Sequence[GraspRect],
+                   neighbour_truths: Sequence[GraspRect]) -> str:
+    """One of OUTCOMES for one object (object_top1 is outcome == "correct")."""
+    best = _best([p for p in preds if grasp_object_overlap(box_xyxy, p) > ASSOCIATION_THRESHOLD])
+    if best is None:
+        return "none"
+    if matches_any(best, truths):
+        return "correct"
+    if matches_any(best, neighbour_truths):
+        return "neighbours_grasp"
+    turned = (rotated_iou(replace(best, theta_deg=t.theta_deg), t) > JACCARD_THRESHOLD for t in truths)
+    return "wrong_angle" if any(turned) else "wrong_place"
 
 
 def _best(preds: Sequence[GraspRect]) -> GraspRect | None:
@@ -63,6 +85,7 @@ class GraspScore:
     image_hits: int = 0
     objects: int = 0
     object_hits: int = 0
+    outcome_counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(OUTCOMES, 0))
 
     def add(self, preds: Sequence[GraspRect], objects: Sequence[tuple[Sequence[float], Sequence[GraspRect]]]) -> None:
         """One image: its predictions and its objects as (box_xyxy, ground-truth rectangles)."""
@@ -70,10 +93,16 @@ class GraspScore:
         if all_truths:
             self.images += 1
             self.image_hits += image_top1(preds, all_truths)
-        for box, rects in objects:
+        for k, (box, rects) in enumerate(objects):
             if rects:
                 self.objects += 1
                 self.object_hits += object_top1(preds, box, rects)
+                others = [r for j, (_, theirs) in enumerate(objects) if j != k for r in theirs]
+                self.outcome_counts[object_outcome(preds, box, rects, others)] += 1
+
+    def outcomes(self) -> dict[str, int]:
+        """{outcome: objects} over every object counted (they sum to `objects`)."""
+        return dict(self.outcome_counts)
 
     def result(self) -> dict:
         return {

@@ -50,6 +50,19 @@ def test_object_top1_uses_association_and_the_objects_own_rectangles():
     assert score.result() == {"image_top1": 0.0, "object_top1": 0.5, "images": 1, "objects": 2}
     score.add([], [((0, 0, 5, 5), [])])  # an image without rectangles is not counted
     assert score.result()["images"] == 1
+    assert score.outcomes() == {"correct": 1, "neighbours_grasp": 0, "wrong_angle": 1, "wrong_place": 0, "none": 0}
+
+
+def test_each_object_says_why_it_missed():
+    from perception.metrics.grasp import object_outcome
+
+    box_a = (0, 0, 100, 100)  # B (x 60-160) overlaps its right side
+    gt_a, gt_b = GraspRect(30, 50, 10, 20, 90), GraspRect(85, 50, 10, 20, 0)  # gt_b lies inside both boxes
+    assert object_outcome([gt_b], box_a, [gt_a], [gt_b]) == "neighbours_grasp"
+    assert object_outcome([replace(gt_a, theta_deg=0)], box_a, [gt_a], [gt_b]) == "wrong_angle"
+    assert object_outcome([GraspRect(20, 20, 10, 20, 90)], box_a, [gt_a], [gt_b]) == "wrong_place"
+    assert object_outcome([GraspRect(300, 50, 10, 20, 0)], box_a, [gt_a], [gt_b]) == "none"
+    assert object_outcome([gt_b, replace(gt_a, score=2.0)], box_a, [gt_a], [gt_b]) == "correct"
 
 
 def test_empty_score():
