@@ -1,10 +1,10 @@
 """`executive bench compare RUN RUN…`: are two trees' safety numbers on the same piles really different?
 
 Reads the per-episode records that `executive bench unstack --out DIR` writes (DIR/episodes.jsonl), one
-or more trees per run, and compares every tree with the first one found (the baseline) on the piles both
-ran: per tree, 95 % intervals of the insecure-pick rate and the cleared rate with whole piles resampled;
-per pair, the difference in insecure picks pile by pile, its interval, and exact sign tests (insecure
-picks; piles cleared by one tree only). No episode is run; the records are only read.
+or more trees per run, and compares every tree with the first one found (the baseline; `--baseline`
+picks another) on the piles both ran: per tree, 95 % intervals of the insecure-pick rate and the cleared
+rate with whole piles resampled; per pair, the difference in insecure picks pile by pile, its interval,
+and exact sign tests (insecure picks; piles cleared by one tree only). No episode is run.
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ def register(subparsers) -> None:
         "compare", help="paired statistics of `bench unstack --out` runs on the same piles (no episode is run)"
     )
     p.add_argument("runs", nargs="+", help=f"directories written by `bench unstack --out` (or their {RECORDS})")
+    p.add_argument("--baseline", default="", help="the tree the others are compared with, by its label "
+                   "(the tree file's name; default: the first found)")
     p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap resampling")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
@@ -114,9 +116,13 @@ def paired(baseline: dict[int, dict], tree: dict[int, dict], labels: tuple[str, 
     }
 
 
-def compare(paths: list[str], seed: int = 0) -> dict:
+def compare(paths: list[str], seed: int = 0, baseline: str = "") -> dict:
     series = load_series(paths)
     labels = list(series)
+    if baseline:
+        if baseline not in series:
+            raise UsageError(f"--baseline: no tree {baseline!r} in these runs (they hold {', '.join(labels)})")
+        labels = [baseline] + [label for label in labels if label != baseline]
     return {
         "trees": {label: summarize(list(series[label].values()), seed) for label in labels},
         "pairs": [paired(series[labels[0]], series[b], (labels[0], b), seed) for b in labels[1:]],
@@ -129,7 +135,7 @@ def _interval(ci: tuple[float, float], percent: bool = True) -> str:
 
 
 def run(args) -> int:
-    result = compare(args.runs, args.seed)
+    result = compare(args.runs, args.seed, args.baseline)
     if args.json:
         print(json.dumps(result))
         return 0

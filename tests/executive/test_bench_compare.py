@@ -22,8 +22,8 @@ def _write(path, records: list[dict]) -> str:
     return str(path)
 
 
-def _compare(capsys, *runs: str) -> dict:
-    assert main(["bench", "compare", *runs, "--json"]) == 0
+def _compare(capsys, *argv: str) -> dict:
+    assert main(["bench", "compare", *argv, "--json"]) == 0
     return json.loads(capsys.readouterr().out)
 
 
@@ -68,6 +68,10 @@ def test_one_run_with_two_trees_and_the_same_tree_from_two_runs(tmp_path, capsys
     result = _compare(capsys, _write(tmp_path / "both", both))
     assert [p["tree"] for p in result["pairs"]] == ["b.xml"]
     assert result["pairs"][0]["insecure_picks_difference"] == 3
+    flipped = _compare(capsys, str(tmp_path / "both"), "--baseline", "b.xml")
+    assert flipped["pairs"][0]["tree"] == "a.xml" and flipped["pairs"][0]["insecure_picks_difference"] == -3
+    assert main(["bench", "compare", str(tmp_path / "both"), "--baseline", "c.xml"]) == 2
+    assert "--baseline: no tree 'c.xml' in these runs (they hold a.xml, b.xml)" in capsys.readouterr().err
     again = _compare(capsys, _write(tmp_path / "r1", both[:3]), _write(tmp_path / "r2", both[:3]))
     assert list(again["trees"]) == ["r1/a.xml", "r2/a.xml"]
     assert again["pairs"][0]["insecure_picks_difference"] == 0 and again["pairs"][0]["insecure_sign_test_p"] == 1.0
