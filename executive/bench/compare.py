@@ -17,6 +17,7 @@ from executive.errors import UsageError
 
 RECORDS = "episodes.jsonl"
 FIELDS = ("tree", "seed", "objects", "cleared", "picks", "insecure_picks")
+COUNTS = ("seed", "objects", "picks", "insecure_picks")
 
 
 def register(subparsers) -> None:
@@ -39,8 +40,12 @@ def load_series(paths: list[str]) -> dict[str, dict[int, dict]]:
         file = Path(path) / RECORDS if Path(path).is_dir() else Path(path)
         if not file.is_file():
             raise UsageError(f"{path}: no {RECORDS} (expected a directory written by `executive bench unstack --out`)")
+        try:
+            lines = file.read_text().splitlines()
+        except (OSError, UnicodeDecodeError) as e:
+            raise UsageError(f"{file}: cannot read the records ({e})") from None
         by_tree: dict[str, dict[int, dict]] = {}
-        for n, line in enumerate(file.read_text().splitlines(), start=1):
+        for n, line in enumerate(lines, start=1):
             if not line.strip():
                 continue
             try:
@@ -50,6 +55,9 @@ def load_series(paths: list[str]) -> dict[str, dict[int, dict]]:
             missing = [k for k in FIELDS if not isinstance(r, dict) or k not in r]
             if missing:
                 raise UsageError(f"{file}:{n}: the record has no {', '.join(missing)}")
+            for k in COUNTS:
+                if not isinstance(r[k], int) or isinstance(r[k], bool) or r[k] < 0:
+                    raise UsageError(f"{file}:{n}: {k} must be a count (an integer ≥ 0), got {r[k]!r}")
             by_tree.setdefault(Path(r["tree"]).name, {})[int(r["seed"])] = r
         if not by_tree:
             raise UsageError(f"{file}: no episode records")

@@ -91,12 +91,17 @@ def test_text_output_names_both_trees(tmp_path, capsys):
         ('{"tree": "t.xml", "seed": 1}\n', "jsonl:1: the record has no objects, cleared, picks, insecure_picks"),
         (json.dumps(_record("x.xml", 0, 0)) + "\n{not json\n", "episodes.jsonl:2: not a JSON record"),
         ("\n", "no episode records"),
+        (json.dumps({**_record("x.xml", 0, 0), "picks": "5"}) + "\n", "jsonl:1: picks must be a count"),
+        (b"\xff\xfe", "cannot read the records"),
     ],
 )
 def test_bad_records_name_the_file_and_line(tmp_path, capsys, contents, message):
     bad = tmp_path / "bad"
     bad.mkdir()
-    (bad / "episodes.jsonl").write_text(contents)
+    if isinstance(contents, bytes):
+        (bad / "episodes.jsonl").write_bytes(contents)
+    else:
+        (bad / "episodes.jsonl").write_text(contents)
     good = _write(tmp_path / "good", [_record("y.xml", 0, 0)])
     assert main(["bench", "compare", good, str(bad)]) == 2
     assert message in capsys.readouterr().err
