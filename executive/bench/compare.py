@@ -1,10 +1,11 @@
 """`executive bench compare RUN RUN…`: are two trees' safety numbers on the same piles really different?
 
 Reads the per-episode records that `executive bench unstack --out DIR` writes (DIR/episodes.jsonl), one
-or more trees per run, and compares every tree with the first one found (the baseline; `--baseline`
-picks another) on the piles both ran: per tree, 95 % intervals of the insecure-pick rate and the cleared
-rate with whole piles resampled; per pair, the difference in insecure picks pile by pile, its interval,
-and exact sign tests (insecure picks; piles cleared by one tree only). No episode is run.
+or more trees per run (a tree's runs on other piles are merged into one), and compares every tree with
+the first one found (the baseline; `--baseline` picks another) on the piles both ran: per tree, 95 %
+intervals of the insecure-pick rate and the cleared rate with whole piles resampled; per pair, the
+difference in insecure picks pile by pile, its interval, and exact sign tests (insecure picks; piles
+cleared by one tree only). No episode is run.
 """
 
 from __future__ import annotations
@@ -33,8 +34,9 @@ def register(subparsers) -> None:
 
 
 def load_series(paths: list[str]) -> dict[str, dict[int, dict]]:
-    """{label: {seed: record}} for every tree in every run, in the order found. A label is the tree
-    file's name, or RUN/name where two runs hold the same tree. UsageError names the file and line."""
+    """{label: {seed: record}} for every tree in the runs, in the order found. A label is the tree file's
+    name; runs of one tree on other piles are merged, runs of it on the same piles are kept apart as
+    RUN/name. UsageError names the file and line."""
     found: list[tuple[str, str, dict[int, dict]]] = []
     for path in paths:
         file = Path(path) / RECORDS if Path(path).is_dir() else Path(path)
@@ -62,15 +64,28 @@ def load_series(paths: list[str]) -> dict[str, dict[int, dict]]:
         if not by_tree:
             raise UsageError(f"{file}: no episode records")
         found += [(path, tree, episodes) for tree, episodes in by_tree.items()]
-    names = [tree for _, tree, _ in found]
-    series = {}
+    return _label_series(found, paths)
+
+
+def _label_series(found: list[tuple[str, str, dict[int, dict]]], paths: list[str]) -> dict[str, dict[int, dict]]:
+    """One series per tree, merged over runs on other piles (more piles of the same tree); where two runs
+    ran a tree on a pile in common they are separate series, labelled RUN/name (a re-run after a change)."""
+    by_name: dict[str, list[tuple[str, dict[int, dict]]]] = {}
     for path, tree, episodes in found:
-        label = tree if names.count(tree) == 1 else f"{Path(path).name}/{tree}"
-        if label in series:
-            raise UsageError(f"{path}: {tree} is given twice")
-        series[label] = episodes
+        by_name.setdefault(tree, []).append((path, episodes))
+    series: dict[str, dict[int, dict]] = {}
+    for tree, runs in by_name.items():
+        seeds = [s for _, episodes in runs for s in episodes]
+        if len(seeds) == len(set(seeds)):
+            series[tree] = {s: r for _, episodes in runs for s, r in episodes.items()}
+            continue
+        for path, episodes in runs:
+            label = f"{Path(path).name}/{tree}"
+            if label in series:
+                raise UsageError(f"{path}: {tree} is given twice")
+            series[label] = episodes
     if len(series) < 2:
-        raise UsageError(f"{', '.join(paths)}: one tree only ({names[0]}); compare needs two")
+        raise UsageError(f"{', '.join(paths)}: one tree only ({next(iter(series))}); compare needs two")
     return series
 
 

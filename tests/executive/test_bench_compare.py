@@ -77,6 +77,16 @@ def test_one_run_with_two_trees_and_the_same_tree_from_two_runs(tmp_path, capsys
     assert again["pairs"][0]["insecure_picks_difference"] == 0 and again["pairs"][0]["insecure_sign_test_p"] == 1.0
 
 
+def test_runs_of_a_tree_on_other_piles_are_merged(tmp_path, capsys):
+    first = [_record("a.xml", s, 0) for s in range(3)] + [_record("b.xml", s, 1) for s in range(3)]
+    more = [_record("a.xml", s, 1) for s in range(3, 5)] + [_record("b.xml", s, 0) for s in range(3, 5)]
+    result = _compare(capsys, _write(tmp_path / "first", first), _write(tmp_path / "more", more))
+    assert list(result["trees"]) == ["a.xml", "b.xml"] and result["trees"]["a.xml"]["piles"] == 5
+    (p,) = result["pairs"]
+    assert p["piles"] == 5 and p["insecure_picks_difference"] == 3 - 2
+    assert (p["piles_with_more_insecure_picks"], p["piles_with_fewer_insecure_picks"]) == (3, 2)
+
+
 def test_text_output_names_both_trees(tmp_path, capsys):
     a = _write(tmp_path / "a", [_record("base.xml", s, 0) for s in range(4)])
     b = _write(tmp_path / "b", [_record("new.xml", s, 1) for s in range(4)])
