@@ -10,6 +10,7 @@ cleared by one tree only). No episode is run.
 
 from __future__ import annotations
 
+import gzip
 import json
 from pathlib import Path
 
@@ -39,12 +40,11 @@ def load_series(paths: list[str]) -> dict[str, dict[int, dict]]:
     RUN/name. UsageError names the file and line."""
     found: list[tuple[str, str, dict[int, dict]]] = []
     for path in paths:
-        file = Path(path) / RECORDS if Path(path).is_dir() else Path(path)
-        if not file.is_file():
-            raise UsageError(f"{path}: no {RECORDS} (expected a directory written by `executive bench unstack --out`)")
+        file = _records_file(Path(path))
         try:
-            lines = file.read_text().splitlines()
-        except (OSError, UnicodeDecodeError) as e:
+            data = file.read_bytes()
+            lines = (gzip.decompress(data) if file.suffix == ".gz" else data).decode().splitlines()
+        except (OSError, EOFError, UnicodeDecodeError) as e:
             raise UsageError(f"{file}: cannot read the records ({e})") from None
         by_tree: dict[str, dict[int, dict]] = {}
         for n, line in enumerate(lines, start=1):
@@ -87,6 +87,17 @@ def _label_series(found: list[tuple[str, str, dict[int, dict]]], paths: list[str
     if len(series) < 2:
         raise UsageError(f"{', '.join(paths)}: one tree only ({next(iter(series))}); compare needs two")
     return series
+
+
+def _records_file(path: Path) -> Path:
+    """The records of a run: DIR/episodes.jsonl (or .jsonl.gz, as kept in docs/results), or the file given."""
+    if path.is_dir():
+        for name in (RECORDS, RECORDS + ".gz"):
+            if (path / name).is_file():
+                return path / name
+    elif path.is_file():
+        return path
+    raise UsageError(f"{path}: no {RECORDS} (expected a directory written by `executive bench unstack --out`)")
 
 
 def summarize(episodes: list[dict], seed: int) -> dict:

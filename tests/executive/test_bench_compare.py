@@ -87,6 +87,19 @@ def test_runs_of_a_tree_on_other_piles_are_merged(tmp_path, capsys):
     assert (p["piles_with_more_insecure_picks"], p["piles_with_fewer_insecure_picks"]) == (3, 2)
 
 
+def test_gzipped_records_are_read_too(tmp_path, capsys):
+    import gzip
+
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    lines = "".join(json.dumps(_record(t, s, int(t == "b.xml"))) + "\n" for t in ("a.xml", "b.xml") for s in range(2))
+    (kept / "episodes.jsonl.gz").write_bytes(gzip.compress(lines.encode()))
+    assert _compare(capsys, str(kept))["pairs"][0]["insecure_picks_difference"] == 2
+    (kept / "episodes.jsonl.gz").write_bytes(b"not gzip")
+    assert main(["bench", "compare", str(kept)]) == 2
+    assert "episodes.jsonl.gz: cannot read the records" in capsys.readouterr().err
+
+
 def test_text_output_names_both_trees(tmp_path, capsys):
     a = _write(tmp_path / "a", [_record("base.xml", s, 0) for s in range(4)])
     b = _write(tmp_path / "b", [_record("new.xml", s, 1) for s in range(4)])
