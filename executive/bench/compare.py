@@ -60,7 +60,7 @@ def load_series(paths: list[str]) -> dict[str, dict[int, dict]]:
             for k in COUNTS:
                 if not isinstance(r[k], int) or isinstance(r[k], bool) or r[k] < 0:
                     raise UsageError(f"{file}:{n}: {k} must be a count (an integer ≥ 0), got {r[k]!r}")
-            by_tree.setdefault(Path(r["tree"]).name, {})[int(r["seed"])] = r
+            by_tree.setdefault(Path(r["tree"]).name, {})[r["seed"]] = r
         if not by_tree:
             raise UsageError(f"{file}: no episode records")
         found += [(path, tree, episodes) for tree, episodes in by_tree.items()]
@@ -105,14 +105,15 @@ def summarize(episodes: list[dict], seed: int) -> dict:
     picks = [r["picks"] for r in episodes]
     insecure = [r["insecure_picks"] for r in episodes]
     cleared = [float(bool(r["cleared"])) for r in episodes]
+    total_picks, total_insecure = sum(picks), sum(insecure)
     return {
         "piles": len(episodes),
         "cleared": int(sum(cleared)),
         "cleared_rate": sum(cleared) / len(episodes),
         "cleared_rate_ci95": bootstrap_ratio_ci(cleared, [1.0] * len(episodes), seed),
-        "picks": sum(picks),
-        "insecure_picks": sum(insecure),
-        "insecure_pick_rate": sum(insecure) / sum(picks) if sum(picks) else 0.0,
+        "picks": total_picks,
+        "insecure_picks": total_insecure,
+        "insecure_pick_rate": total_insecure / total_picks if total_picks else 0.0,
         "insecure_pick_rate_ci95": bootstrap_ratio_ci(insecure, picks, seed),
     }
 

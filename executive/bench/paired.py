@@ -15,6 +15,11 @@ from scipy.stats import binomtest
 DEFAULT_RESAMPLES = 10_000
 
 
+def _resampled_piles(n: int, seed: int, resamples: int) -> np.ndarray:
+    """(resamples, n) pile indices drawn with replacement: the same seed draws the same piles."""
+    return np.random.default_rng(seed).integers(0, n, size=(resamples, n))
+
+
 def bootstrap_ratio_ci(numerators: Sequence[float], denominators: Sequence[float], seed: int = 0,
                        resamples: int = DEFAULT_RESAMPLES) -> tuple[float, float]:
     """95 % interval of sum(numerators) / sum(denominators) with the piles resampled with replacement
@@ -23,7 +28,7 @@ def bootstrap_ratio_ci(numerators: Sequence[float], denominators: Sequence[float
     den = np.asarray(denominators, dtype=float)
     if num.size == 0:
         return (0.0, 0.0)
-    idx = np.random.default_rng(seed).integers(0, num.size, size=(resamples, num.size))
+    idx = _resampled_piles(num.size, seed, resamples)
     n, d = num[idx].sum(axis=1), den[idx].sum(axis=1)
     ratios = np.divide(n, d, out=np.zeros_like(n), where=d > 0)
     lo, hi = np.percentile(ratios, [2.5, 97.5])
@@ -37,8 +42,7 @@ def bootstrap_sum_ci(values: Sequence[float], seed: int = 0,
     v = np.asarray(values, dtype=float)
     if v.size == 0:
         return (0.0, 0.0)
-    idx = np.random.default_rng(seed).integers(0, v.size, size=(resamples, v.size))
-    lo, hi = np.percentile(v[idx].sum(axis=1), [2.5, 97.5])
+    lo, hi = np.percentile(v[_resampled_piles(v.size, seed, resamples)].sum(axis=1), [2.5, 97.5])
     return (float(lo), float(hi))
 
 

@@ -31,10 +31,8 @@ def truth_predictions(truth: SceneTruth, mode: str) -> list[GraspRect]:
         if not obj.rects:
             continue
 
-        def other_boxes(rect: GraspRect, obj=obj) -> int:
-            return sum(grasp_object_overlap(o.box_xyxy, rect) > ASSOCIATION_THRESHOLD
-                       for o in truth.objects if o is not obj)
-
-        best = min(obj.rects, key=other_boxes)  # the first such rectangle on ties: deterministic
-        preds.append(replace(best, score=2.0 if other_boxes(best) == 0 else 1.0))
+        others = [o.box_xyxy for o in truth.objects if o is not obj]
+        in_other_boxes = [sum(grasp_object_overlap(b, r) > ASSOCIATION_THRESHOLD for b in others) for r in obj.rects]
+        k = in_other_boxes.index(min(in_other_boxes))  # the first such rectangle on ties: deterministic
+        preds.append(replace(obj.rects[k], score=2.0 if in_other_boxes[k] == 0 else 1.0))
     return preds

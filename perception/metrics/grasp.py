@@ -95,10 +95,11 @@ class GraspScore:
             self.image_hits += image_top1(preds, all_truths)
         for k, (box, rects) in enumerate(objects):
             if rects:
-                self.objects += 1
-                self.object_hits += object_top1(preds, box, rects)
                 others = [r for j, (_, theirs) in enumerate(objects) if j != k for r in theirs]
-                self.outcome_counts[object_outcome(preds, box, rects, others)] += 1
+                outcome = object_outcome(preds, box, rects, others)  # "correct" is object_top1's hit
+                self.objects += 1
+                self.object_hits += outcome == "correct"
+                self.outcome_counts[outcome] += 1
 
     def outcomes(self) -> dict[str, int]:
         """{outcome: objects} over every object counted (they sum to `objects`)."""
