@@ -72,4 +72,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"{'dataset':<40} {'images':>7} {'objects':>8} {'image_top1':>11} {'object_top1':>12}")
         print(f"{str(args.data):<40} {result['images']:>7} {result['objects']:>8} "
               f"{result['image_top1']:>11.4f} {result['object_top1']:>12.4f}")
+        for name, part in result["by_category"].items():
+            print(f"  {name:<38} {'':>7} {part['objects']:>8} {'':>11} {part['object_top1']:>12.4f}")
     return 0

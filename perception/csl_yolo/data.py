@@ -35,6 +35,7 @@ class ObjectTruth:
     index: int
     box_xyxy: tuple[float, float, float, float]
     rects: list[GraspRect] = field(default_factory=list)
+    category: str = ""
 
 
 @dataclass
@@ -54,11 +55,11 @@ def load_scene_truth(root: str | Path, scene_id: str) -> SceneTruth:
     paths = ScenePaths(Path(root), scene_id)
     if paths.label.exists():
         label = SceneLabel.load(paths.label)
-        objects = [ObjectTruth(o.index, tuple(o.box_xyxy), o.grasp_rects()) for o in label.objects]
+        objects = [ObjectTruth(o.index, tuple(o.box_xyxy), o.grasp_rects(), o.category) for o in label.objects]
         width, height = label.width, label.height
     elif paths.vmrd_xml.exists() and paths.vmrd_grasps.exists():
         ann = read_vmrd_xml(paths.vmrd_xml)
-        objects = [ObjectTruth(o.index, o.box_xyxy) for o in ann.objects]
+        objects = [ObjectTruth(o.index, o.box_xyxy, category=o.name) for o in ann.objects]
         width, height = ann.width, ann.height
         by_index = {o.index: o for o in objects}
         for rect, idx in read_vmrd_grasps(paths.vmrd_grasps):

@@ -12,7 +12,8 @@ K(o, g) = area(box_o ∩ g) / area(g) > 0.5 is correct if it matches one of that
 rectangles; an object with no associated prediction counts as a miss.
 Images (objects) without ground-truth rectangles are left out of the counts.
 
-GraspScore.outcomes() says why each object scored as it did (see OUTCOMES).
+GraspScore.outcomes() says why each object scored as it did (see OUTCOMES); by_category() splits the
+outcomes by the objects' categories when add() is given them.
 """
 
 from __future__ import annotations
@@ -86,9 +87,14 @@ class GraspScore:
     objects: int = 0
     object_hits: int = 0
     outcome_counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(OUTCOMES, 0))
+    category_counts: dict[str, dict[str, int]] = field(default_factory=dict)
 
-    def add(self, preds: Sequence[GraspRect], objects: Sequence[tuple[Sequence[float], Sequence[GraspRect]]]) -> None:
-        """One image: its predictions and its objects as (box_xyxy, ground-truth rectangles)."""
+    def add(self, preds: Sequence[GraspRect], objects: Sequence[tuple[Sequence[float], Sequence[GraspRect]]],
+            categories: Sequence[str] | None = None) -> None:
+        """One image: its predictions and its objects as (box_xyxy, ground-truth rectangles), optionally with each
+        object's category (for by_category)."""
+        if categories is not None and len(categories) != len(objects):
+            raise ValueError(f"{len(categories)} categories for {len(objects)} objects")
         all_truths = [r for _, rects in objects for r in rects]
         if all_truths:
             self.images += 1
@@ -100,10 +106,22 @@ class GraspScore:
                 self.objects += 1
                 self.object_hits += outcome == "correct"
                 self.outcome_counts[outcome] += 1
+                if categories is not None:
+                    self.category_counts.setdefault(categories[k], dict.fromkeys(OUTCOMES, 0))[outcome] += 1
 
     def outcomes(self) -> dict[str, int]:
         """{outcome: objects} over every object counted (they sum to `objects`)."""
         return dict(self.outcome_counts)
+
+    def by_category(self) -> dict[str, dict]:
+        """{category: {"objects": n, "object_top1": share correct, "outcomes": {outcome: objects}}} over the objects
+        added with a category, categories in name order."""
+        result = {}
+        for name in sorted(self.category_counts):
+            counts = self.category_counts[name]
+            n = sum(counts.values())
+            result[name] = {"objects": n, "object_top1": counts["correct"] / n, "outcomes": dict(counts)}
+        return result
 
     def result(self) -> dict:
         return {

@@ -73,3 +73,26 @@ def test_empty_score():
 def test_a_rectangle_matches_itself(theta):
     r = GraspRect(10, 10, 5, 20, theta)
     assert rectangle_correct(r, r)
+
+
+def test_outcomes_split_by_category():
+    box_a, box_b, box_c = (20, 30, 80, 70), (120, 30, 180, 70), (220, 30, 280, 70)
+    gt_a, gt_b, gt_c = GT, GraspRect(150, 50, 10, 40, 90), GraspRect(250, 50, 10, 40, 90)
+    pa = GraspRect(51, 50, 10, 38, 3, score=0.5)  # on A, right
+    pb = GraspRect(150, 50, 10, 40, 0, score=0.9)  # on B, 90° off
+    pc = GraspRect(250, 50, 10, 40, 85, score=0.7)  # on C, right
+    score = GraspScore()
+    score.add([pa, pb, pc], [(box_a, [gt_a]), (box_b, [gt_b]), (box_c, [gt_c])], ["mug", "can", "mug"])
+    score.add([pb], [(box_b, [gt_b]), ((0, 0, 5, 5), [])], ["can", "mug"])  # the rectangle-less mug is not counted
+    by = score.by_category()
+    assert list(by) == ["can", "mug"]
+    assert by["mug"]["objects"] == 2 and by["mug"]["object_top1"] == 1.0
+    assert by["can"] == {"objects": 2, "object_top1": 0.0,
+                         "outcomes": {"correct": 0, "neighbours_grasp": 0, "wrong_angle": 2, "wrong_place": 0,
+                                      "none": 0}}
+    assert sum(p["objects"] for p in by.values()) == score.result()["objects"]
+
+
+def test_categories_must_match_the_objects():
+    with pytest.raises(ValueError, match="1 categories for 2 objects"):
+        GraspScore().add([], [((0, 0, 5, 5), [GT]), ((0, 0, 5, 5), [GT])], ["mug"])

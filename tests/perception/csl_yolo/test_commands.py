@@ -36,8 +36,9 @@ def test_train_then_eval_prints_the_metric_json(data, tmp_path, capsys):
                                  "--record"])
     assert args.func(args) == 0
     result = json.loads(capsys.readouterr().out)
-    assert set(result) == {"image_top1", "object_top1", "images", "objects", "objects_by_outcome"}
+    assert set(result) == {"image_top1", "object_top1", "images", "objects", "objects_by_outcome", "by_category"}
     assert sum(result["objects_by_outcome"].values()) == result["objects"]
+    assert list(result["by_category"]) == ["bar"] and result["by_category"]["bar"]["objects"] == 5
     assert result["images"] == 2 and result["objects"] == 5  # 2 + 3 bars, all with grasps
     assert 0.0 <= result["image_top1"] <= 1.0
     card = json.loads(out.with_suffix(".json").read_text())
