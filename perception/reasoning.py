@@ -165,23 +165,34 @@ class GraspChoice:
     claimed: dict[int, int] = field(default_factory=dict)  # rectangle → the rival box it belongs to instead
 
 
+GRASP_RANKS = ("centre", "score")
+
+
 def select_grasp(
     box_xyxy: tuple[float, float, float, float],
     grasps: list[GraspRect],
     min_overlap: float = 0.5,
     exclude: tuple[int, ...] = (),
     rivals: Sequence[Sequence[float]] = (),
+    rank: str = "centre",
 ) -> GraspChoice:
-    """§4.5: grasps with K(o, g) > min_overlap belong to the object; the one nearest its box centre wins.
+    """§4.5: grasps with K(o, g) > min_overlap belong to the object; the one nearest its box centre wins
+    (rank="centre", the paper's rule), or the best-scoring one (rank="score"; ties to the nearer).
 
     With `rivals` (the other objects' boxes), a rectangle that a smaller rival box holds as much of, or
     more (`claimed_by_other`), is not the target's: its fingers would close on the neighbour, which may be
     the very object something rests on."""
+    if rank not in GRASP_RANKS:
+        raise ValueError(f"rank {rank!r}: expected one of {', '.join(GRASP_RANKS)}")
     cx, cy = (box_xyxy[0] + box_xyxy[2]) / 2, (box_xyxy[1] + box_xyxy[3]) / 2
     overlaps = {k: grasp_object_overlap(box_xyxy, g) for k, g in enumerate(grasps)}
     distances = {k: float(np.hypot(g.cx - cx, g.cy - cy)) for k, g in enumerate(grasps)}
     associated = [k for k in overlaps if overlaps[k] > min_overlap and k not in exclude]
     owners = {k: claimed_by_other(box_xyxy, rivals, grasps[k], target_overlap=overlaps[k]) for k in associated}
     claimed = {k: rival for k, rival in owners.items() if rival is not None}
-    ranked = sorted((k for k in associated if k not in claimed), key=lambda k: (distances[k], -grasps[k].score, k))
+    by_centre = rank == "centre"
+    ranked = sorted(
+        (k for k in associated if k not in claimed),
+        key=lambda k: (distances[k], -grasps[k].score, k) if by_centre else (-grasps[k].score, distances[k], k),
+    )
     return GraspChoice(ranked[0] if ranked else None, ranked, overlaps, distances, claimed)

@@ -155,11 +155,12 @@
       <input_port name="grasps" type="GraspRects">detected grasp rectangles</input_port>
       <input_port name="frame" type="RGBDFrame">the frame the rectangles come from</input_port>
       <input_port name="min_overlap" type="float" default="0.5">K(o, g) threshold</input_port>
+      <input_port name="rank" type="str" default="centre">which rectangle first: centre (nearest the box centre) | score (best-scoring)</input_port>
       <input_port name="exclusive" type="bool" default="false">skip rectangles that lie as much inside a smaller detection's box (not a near-duplicate)</input_port>
       <input_port name="duplicate_iou" type="float" default="0.7">exclusive only: detections whose box overlaps the target's by more IoU are the same object</input_port>
       <output_port name="grasp" type="GraspRect">the chosen rectangle</output_port>
       <inout_port name="tried" type="any" default="{tried_grasps}">rectangles already tried on this frame</inout_port>
-      <description>Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) &gt; min_overlap belong to the object, the one nearest the box centre wins. Skips rectangles already tried on this frame. With exclusive, a rectangle that lies as much (or more) inside a smaller detection's box is left to that object.</description>
+      <description>Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) &gt; min_overlap belong to the object, the one nearest the box centre wins (rank=centre, the paper's rule) or the best-scoring one (rank=score). Skips rectangles already tried on this frame. With exclusive, a rectangle that lies as much (or more) inside a smaller detection's box is left to that object.</description>
     </Action>
     <Action ID="SelectRandom">
       <input_port name="graph" type="StackGraph">detections</input_port>

@@ -1,5 +1,5 @@
 """SelectGrasp (§4.5): of the rectangles that belong to the target (K(o, g) > 0.5), the one nearest
-the centre of the target's box; ComputeGraspPose turns it into a 3-D top-down grasp."""
+the centre of the target's box (or the best-scoring one); ComputeGraspPose turns it into a 3-D top-down grasp."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from executive.bt import InoutPort, InputPort, Node, OutputPort
 from executive.grasp_geometry import MAX_LEAN_DEG, MAX_SHIFT_M, MAX_SQUARE_DEG, grasp_pose_from_rect
 from executive.nodes.attempts import remember, tried_on
 from executive.nodes.verify import box_iou
-from perception.reasoning import select_grasp
+from perception.reasoning import GRASP_RANKS, select_grasp
 from perception.types import GraspRect, StackGraph
 from robot.gripper_geometry import KG2
 from robot.types import Pose, RGBDFrame
@@ -21,8 +21,9 @@ class SelectGrasp(Node):
     ID = "SelectGrasp"
     DESCRIPTION = (
         "Choose the target's grasp: rectangles with K(o, g) = area(box ∩ g) / area(g) > min_overlap belong to the "
-        "object, the one nearest the box centre wins. Skips rectangles already tried on this frame. With "
-        "exclusive, a rectangle that lies as much (or more) inside a smaller detection's box is left to that object."
+        "object, the one nearest the box centre wins (rank=centre, the paper's rule) or the best-scoring one "
+        "(rank=score). Skips rectangles already tried on this frame. With exclusive, a rectangle that lies as much "
+        "(or more) inside a smaller detection's box is left to that object."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections"),
@@ -30,6 +31,8 @@ class SelectGrasp(Node):
         InputPort("grasps", "GraspRects", description="detected grasp rectangles"),
         InputPort("frame", RGBDFrame, description="the frame the rectangles come from"),
         InputPort("min_overlap", float, default=0.5, description="K(o, g) threshold"),
+        InputPort("rank", str, default="centre",
+                  description="which rectangle first: centre (nearest the box centre) | score (best-scoring)"),
         InputPort(
             "exclusive",
             bool,
@@ -48,10 +51,14 @@ class SelectGrasp(Node):
 
     @classmethod
     def check_ports(cls, values: dict, children: int) -> list[str]:
+        problems = []
         iou = values.get("duplicate_iou", 0.7)
         if isinstance(iou, float) and not 0.0 < iou <= 1.0:
-            return [f"port 'duplicate_iou': expected a value in (0, 1], got {iou}"]
-        return []
+            problems.append(f"port 'duplicate_iou': expected a value in (0, 1], got {iou}")
+        rank = values.get("rank", "centre")
+        if isinstance(rank, str) and rank not in GRASP_RANKS:
+            problems.append(f"port 'rank': expected one of {', '.join(GRASP_RANKS)}, got '{rank}'")
+        return problems
 
     def update(self) -> Status:
         graph, target, grasps, frame = (self.get_input(n) for n in ("graph", "target", "grasps", "frame"))
@@ -59,9 +66,11 @@ class SelectGrasp(Node):
         box = graph.detections[target].box_xyxy
         rivals = self._rivals(graph, target) if self.get_input("exclusive") else []
         choice = select_grasp(
-            box, grasps, self.get_input("min_overlap"), exclude=tuple(tried), rivals=[r.box_xyxy for r in rivals]
+            box, grasps, self.get_input("min_overlap"), exclude=tuple(tried), rivals=[r.box_xyxy for r in rivals],
+            rank=self.get_input("rank"),
         )
-        reasons = {str(k): f"{choice.distances[k]:.0f} px from the box centre" for k in choice.ranked}
+        reasons = {str(k): f"score {grasps[k].score:.2f}, {choice.distances[k]:.0f} px from the box centre"
+                   for k in choice.ranked}
         reasons.update(
             {str(k): f"belongs to object {rivals[i].index} ({rivals[i].label})" for k, i in choice.claimed.items()}
         )

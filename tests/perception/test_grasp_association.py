@@ -1,5 +1,7 @@
 """Which object a grasp rectangle belongs to when it lies inside several boxes."""
 
+import pytest
+
 from perception.grasp_association import claimed_by_other
 from perception.reasoning import select_grasp
 from perception.types import GraspRect
@@ -35,3 +37,17 @@ def test_select_grasp_leaves_rectangles_claimed_by_rivals_and_says_by_whom():
     choice = select_grasp(BAR, [ON_MUG, ON_BAR_ONLY], rivals=[MUG])
     assert choice.grasp == 1 and choice.ranked == [1] and choice.claimed == {0: 0}
     assert select_grasp(MUG, [ON_MUG, ON_BAR_ONLY], rivals=[BAR]).grasp == 0
+
+
+def test_select_grasp_ranks_by_centre_or_by_score():
+    near = GraspRect(62.0, 40.0, 8.0, 20.0, 0.0, score=0.2)  # 2 px from the bar's centre, scoring low
+    far = GraspRect(95.0, 40.0, 8.0, 20.0, 90.0, score=0.9)
+    also_far = GraspRect(28.0, 40.0, 8.0, 20.0, 90.0, score=0.9)  # as good as `far` (35 px off), 32 px off
+    assert select_grasp(BAR, [near, far, also_far]).ranked == [0, 2, 1]
+    assert select_grasp(BAR, [near, far, also_far], rank="score").ranked == [2, 1, 0]  # the tie to the nearer
+    assert select_grasp(BAR, [near, far, also_far], rank="score", exclude=(2,)).grasp == 1
+
+
+def test_select_grasp_refuses_an_unknown_rank():
+    with pytest.raises(ValueError, match="rank 'nearest': expected one of centre, score"):
+        select_grasp(BAR, [ON_BAR_ONLY], rank="nearest")

@@ -212,6 +212,29 @@ def test_select_grasp_takes_the_associated_rectangle_nearest_the_box_centre():
     assert _tick(node) == Status.FAILURE  # the third lies outside the box
 
 
+def test_select_grasp_by_score_takes_the_best_scoring_associated_rectangle_first():
+    graph = _graph(np.zeros((3, 3)))
+    x1, y1, x2, y2 = graph.detections[2].box_xyxy
+    cx, cy = (x1 + x2) / 2, (y1 + y2) / 2
+    grasps = [GraspRect(cx + 1, cy, 10, 30, 0, score=0.3), GraspRect(cx + 8, cy, 10, 30, 0, score=0.8),
+              GraspRect(10, 10, 10, 30, 0, score=0.99)]  # the best score lies outside the box
+    node, bb = _node(
+        SelectGrasp,
+        {"graph": "{graph}", "target": "{t}", "grasps": "{g}", "frame": "{frame}", "grasp": "{grasp}",
+         "rank": "score"},
+        context(),
+        graph=graph,
+        t=2,
+        g=grasps,
+        frame=frame_with_boxes(BOXES),
+    )
+    assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[1]
+    assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[0]
+    assert _tick(node) == Status.FAILURE
+    problems = SelectGrasp.check_ports({"rank": "nearest"}, 0)
+    assert problems == ["port 'rank': expected one of centre, score, got 'nearest'"]
+
+
 def test_select_grasp_exclusive_leaves_a_rectangle_to_the_smaller_box_it_lies_in():
     ctx = context()
     decisions = []
