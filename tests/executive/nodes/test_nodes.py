@@ -188,46 +188,40 @@ def test_select_random_is_seeded():
     assert picks[0] == picks[1]
 
 
-def test_select_grasp_takes_the_associated_rectangle_nearest_the_box_centre():
-    ctx = context()
+def _select_grasp_on_object_2(make_grasps, **ports):
+    """A SelectGrasp node on object 2 of _graph, its rectangles made from the box centre: (node, bb, grasps)."""
     graph = _graph(np.zeros((3, 3)))
     x1, y1, x2, y2 = graph.detections[2].box_xyxy
-    cx, cy = (x1 + x2) / 2, (y1 + y2) / 2
-    grasps = [
-        GraspRect(cx + 8, cy, 10, 30, 0),
-        GraspRect(cx + 1, cy, 10, 30, 90 - 1e-9 - 90),
-        GraspRect(10, 10, 10, 30, 0),
-    ]
+    grasps = make_grasps((x1 + x2) / 2, (y1 + y2) / 2)
     node, bb = _node(
         SelectGrasp,
-        {"graph": "{graph}", "target": "{t}", "grasps": "{g}", "frame": "{frame}", "grasp": "{grasp}"},
-        ctx,
-        graph=graph,
-        t=2,
-        g=grasps,
-        frame=frame_with_boxes(BOXES),
-    )
-    assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[1]
-    assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[0]
-    assert _tick(node) == Status.FAILURE  # the third lies outside the box
-
-
-def test_select_grasp_by_score_takes_the_best_scoring_associated_rectangle_first():
-    graph = _graph(np.zeros((3, 3)))
-    x1, y1, x2, y2 = graph.detections[2].box_xyxy
-    cx, cy = (x1 + x2) / 2, (y1 + y2) / 2
-    grasps = [GraspRect(cx + 1, cy, 10, 30, 0, score=0.3), GraspRect(cx + 8, cy, 10, 30, 0, score=0.8),
-              GraspRect(10, 10, 10, 30, 0, score=0.99)]  # the best score lies outside the box
-    node, bb = _node(
-        SelectGrasp,
-        {"graph": "{graph}", "target": "{t}", "grasps": "{g}", "frame": "{frame}", "grasp": "{grasp}",
-         "rank": "score"},
+        {"graph": "{graph}", "target": "{t}", "grasps": "{g}", "frame": "{frame}", "grasp": "{grasp}", **ports},
         context(),
         graph=graph,
         t=2,
         g=grasps,
         frame=frame_with_boxes(BOXES),
     )
+    return node, bb, grasps
+
+
+def test_select_grasp_takes_the_associated_rectangle_nearest_the_box_centre():
+    node, bb, grasps = _select_grasp_on_object_2(lambda cx, cy: [
+        GraspRect(cx + 8, cy, 10, 30, 0),
+        GraspRect(cx + 1, cy, 10, 30, 90 - 1e-9 - 90),
+        GraspRect(10, 10, 10, 30, 0),
+    ])
+    assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[1]
+    assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[0]
+    assert _tick(node) == Status.FAILURE  # the third lies outside the box
+
+
+def test_select_grasp_by_score_takes_the_best_scoring_associated_rectangle_first():
+    node, bb, grasps = _select_grasp_on_object_2(lambda cx, cy: [
+        GraspRect(cx + 1, cy, 10, 30, 0, score=0.3),
+        GraspRect(cx + 8, cy, 10, 30, 0, score=0.8),
+        GraspRect(10, 10, 10, 30, 0, score=0.99),  # the best score lies outside the box
+    ], rank="score")
     assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[1]
     assert _tick(node) == Status.SUCCESS and bb.root.get("grasp") == grasps[0]
     assert _tick(node) == Status.FAILURE
