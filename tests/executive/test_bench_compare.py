@@ -3,6 +3,7 @@ answers are known, and clear errors for records that cannot be compared."""
 
 from __future__ import annotations
 
+import gzip
 import json
 
 import pytest
@@ -88,8 +89,6 @@ def test_runs_of_a_tree_on_other_piles_are_merged(tmp_path, capsys):
 
 
 def test_gzipped_records_are_read_too(tmp_path, capsys):
-    import gzip
-
     kept = tmp_path / "kept"
     kept.mkdir()
     lines = "".join(json.dumps(_record(t, s, int(t == "b.xml"))) + "\n" for t in ("a.xml", "b.xml") for s in range(2))
