@@ -68,6 +68,7 @@ class RunRecorder:
         self._pending: dict[str, Any] = {}
         self._grasp: dict[str, Any] = {}  # the target and grasp last chosen: what the next approach picks
         self._pick: dict[str, Any] = {}  # the same, frozen when the approach starts
+        self._phase = ""  # the tree's running leaf at the last tick: what a disturbance happened during
         ctx.events.subscribe(self.on_event)
 
     def now_ns(self) -> int:
@@ -138,12 +139,13 @@ class RunRecorder:
 
     def _end_pick(self) -> None:
         if self.monitor is not None and self.monitor.active:
-            record = self.monitor.end()
+            record = self.monitor.end(self._phase)
             if record is not None:
                 self.pick_records.append(
                     {
                         "insecure": record.insecure,
                         "disturbed": {str(k): v for k, v in record.disturbed.items()},
+                        "crossed_during": {str(k): v for k, v in record.crossed_during.items()},
                         "picked_label": record.picked_label,
                         "resting_on_picked": record.resting_on_picked,
                         **self._pick,
@@ -175,7 +177,9 @@ class RunRecorder:
         self.timings["perceived"].append(self._perceived_this_tick)
         self._perceived_this_tick = False
         if self.monitor is not None:
-            self.monitor.observe()
+            tip = tree.tip()
+            self._phase = tip.name if tip is not None else ""
+            self.monitor.observe(self._phase)
         start = time.perf_counter()
         self._log_tick(tree, tick, status)
         self.timings["log_ms"].append((time.perf_counter() - start) * 1e3)

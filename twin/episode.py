@@ -57,6 +57,9 @@ class PickRecord:
     # mistake), as opposed to a free object whose removal or approach disturbed a neighbour.
     resting_on_picked: list[int] = field(default_factory=list)
     picked_label: str | None = None
+    # index → the phase (the tree's running leaf) at the first observation that found the object past the
+    # rule: which step of the pick disturbed it (the touch, the grip, the lift, a set-back …).
+    crossed_during: dict[int, str] = field(default_factory=dict)
 
     @property
     def insecure(self) -> bool:
@@ -110,7 +113,9 @@ class PickMonitor:
         kw = {"physicsClientId": self.world.client}
         return sum(bool(pb.getContactPoints(self.world.arm, body, linkIndexA=link, **kw)) for link in self.finger_links)
 
-    def observe(self) -> None:
+    def observe(self, phase: str = "") -> None:
+        """Compare every watched object with its pose when the pick began; phase (the tree's running leaf)
+        is remembered for each object the first time it is past the rule."""
         if self._record is None:
             return
         if self.hand_shut():
@@ -129,13 +134,16 @@ class PickMonitor:
             move, tilt = float(np.linalg.norm(p - p0)), tilt_between(q0, q)
             old = self._record.disturbed.get(o.index, (0.0, 0.0))
             self._record.disturbed[o.index] = (max(old[0], move), max(old[1], tilt))
+            if disturbed_too_much(move, tilt):
+                self._record.crossed_during.setdefault(o.index, phase)
 
-    def end(self) -> PickRecord | None:
-        self.observe()
+    def end(self, phase: str = "") -> PickRecord | None:
+        self.observe(phase)
         record, self._record = self._record, None
         if record is not None and self._pinched:
             picked = carried_farthest(self._pinched, record.disturbed)
             record.disturbed.pop(picked, None)
+            record.crossed_during.pop(picked, None)
             record.target_index = picked
             record.resting_on_picked = list(self._resting_on.get(picked, []))
             record.picked_label = next(o.spec.category for o in self.world.objects if o.index == picked)

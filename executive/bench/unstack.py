@@ -95,6 +95,7 @@ def aggregate(records: list[dict]) -> dict:
         "insecure_by_target": insecure_by_target([p for r in records for p in r.get("pick_records", [])]),
         "failed_by_grasp": failed_by_grasp([p for r in records for p in r.get("pick_records", [])]),
         "set_back": set_back([p for r in records for p in r.get("pick_records", [])]),
+        "insecure_by_phase": insecure_by_phase([p for r in records for p in r.get("pick_records", [])]),
         "objects_left": objects_left(records),
         # the tree saw the pile area empty, yet an object is not in the tray (on the hand, dropped on the way)
         "piles_done_not_cleared": sum(r["status"] == "SUCCESS" and not r["cleared"] for r in records),
@@ -113,6 +114,19 @@ def set_back(picks: list[dict]) -> dict[str, int]:
         "covered": sum(bool(p.get("resting_on_picked")) for p in back),
         "insecure": sum(bool(p["insecure"]) for p in back),
     }
+
+
+def insecure_by_phase(picks: list[dict]) -> dict[str, int]:
+    """{phase: insecure picks}, most first: each insecure pick counted once, at the step of the pick (the
+    tree's running leaf: Touch, Grip, TestLift, Lift, SetDown, …) during which the first neighbour went past
+    the rule. Picks recorded before the phase was kept count for nothing."""
+    counts: dict[str, int] = {}
+    for pick in picks:
+        crossed = pick.get("crossed_during")
+        if pick["insecure"] and crossed:
+            phase = next(iter(crossed.values())) or "?"
+            counts[phase] = counts.get(phase, 0) + 1
+    return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
 
 
 def objects_left(records: list[dict]) -> dict[str, int]:

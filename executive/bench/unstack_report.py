@@ -54,6 +54,7 @@ def markdown_table(result: dict) -> str:
     )
     rows += _left_table(result)
     rows += _set_back_table(result)
+    rows += _phase_table(result)
     return "\n".join(rows) + "\n"
 
 
@@ -79,6 +80,31 @@ def _set_back_table(result: dict) -> list[str]:
     ]
     for tree, c in trees.items():
         rows.append(f"| `{Path(tree).name}` | {c['tested']} | {c['set_back']} | {c['covered']} | {c['insecure']} |")
+    return rows
+
+
+def _phase_table(result: dict) -> list[str]:
+    """Each tree's insecure picks by the step of the pick during which a neighbour first went past the rule
+    (bench.unstack.insecure_by_phase), the phases most frequent over all trees first; nothing for results
+    recorded before the phase was kept."""
+    by_tree = {t: a.get("insecure_by_phase") or {} for t, a in result["trees"].items()}
+    totals: dict[str, int] = {}
+    for counts in by_tree.values():
+        for phase, n in counts.items():
+            totals[phase] = totals.get(phase, 0) + n
+    if not totals:
+        return []
+    phases = sorted(totals, key=lambda p: (-totals[p], p))
+    rows = [
+        "",
+        "Insecure picks by the step of the pick during which a neighbour first went past the rule (the tree's "
+        "running leaf at that tick):",
+        "",
+        "| tree | " + " | ".join(phases) + " |",
+        "|---" * (len(phases) + 1) + "|",
+    ]
+    for tree, counts in by_tree.items():
+        rows.append(f"| `{Path(tree).name}` | " + " | ".join(str(counts.get(p, 0)) for p in phases) + " |")
     return rows
 
 

@@ -35,6 +35,8 @@ def test_two_scene_smoke_run(tmp_path, capsys):
     assert picks and all(p["widened"] is False and isinstance(p["target_label"], str) for p in picks)
     assert all(p["turned"] is False for p in picks)
     assert all(0.0 < p["opening_m"] <= 0.085 for p in picks)
+    assert all(bool(p["crossed_during"]) == p["insecure"] for p in picks)  # every insecure pick has its phase
+    assert sum(a["insecure_by_phase"].values()) == a["insecure_picks"]
     assert sum(n for _, n in a["insecure_by_grasp"].values()) == len(picks)
     assert a["insecure_by_grasp"]["widened"] == [0, 0]  # the oracle tree never widens
     assert a["insecure_by_grasp"]["turned"] == [0, 0]  # nor turns
@@ -195,6 +197,24 @@ def test_test_lifts_are_counted_with_what_they_set_back():
     table = markdown_table({"trees": {"trees/unstack.xml": _aggregate_with(counts)}})
     assert "| `unstack.xml` | 3 | 2 | 1 | 1 |" in table
     assert "Test lifts" not in markdown_table({"trees": {"trees/unstack.xml": _aggregate_with(set_back(picks[:1]))}})
+
+
+def test_insecure_picks_are_counted_by_the_phase_of_their_first_crossing():
+    from executive.bench.unstack import insecure_by_phase
+    from executive.bench.unstack_report import markdown_table
+
+    picks = [
+        {"insecure": True, "crossed_during": {"3": "Grip", "1": "Lift"}},  # the grip moved 3 first
+        {"insecure": True, "crossed_during": {"2": "Lift"}},
+        {"insecure": True, "crossed_during": {"4": "Lift"}},
+        {"insecure": False, "crossed_during": {}},
+        {"insecure": True},  # recorded before the phase was kept
+    ]
+    counts = insecure_by_phase(picks)
+    assert counts == {"Lift": 2, "Grip": 1} and list(counts) == ["Lift", "Grip"]
+    table = markdown_table({"trees": {"trees/unstack.xml": {**_aggregate_with({}), "insecure_by_phase": counts}}})
+    assert "| tree | Lift | Grip |" in table and "| `unstack.xml` | 2 | 1 |" in table
+    assert "first went past the rule" not in markdown_table({"trees": {"trees/unstack.xml": _aggregate_with({})}})
 
 
 def _aggregate_with(set_back_counts: dict) -> dict:

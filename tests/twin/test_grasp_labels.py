@@ -77,6 +77,24 @@ def test_a_neighbour_pushed_during_a_pick_makes_it_insecure(world):
     assert record.disturbed[a.index][0] < 0.005
 
 
+def test_a_pick_remembers_the_phase_in_which_each_neighbour_first_went_past_the_rule(world):
+    cx, cy = PILE_CENTER[0], PILE_CENTER[1]
+    a = _puck(world, cx, cy, 0.011)
+    b = _puck(world, cx + 0.1, cy, 0.011)
+    world.settle(0.5)
+    monitor = PickMonitor(world, lambda: list(world.objects), finger_links=(), hand_shut=lambda: False)
+    monitor.begin()
+    monitor.observe("Approach")
+    pb.resetBasePositionAndOrientation(b.body, [cx + 0.11, cy, 0.011], [0, 0, 0, 1], physicsClientId=world.client)
+    monitor.observe("Touch")  # 1 cm: not past the rule yet
+    pb.resetBasePositionAndOrientation(b.body, [cx + 0.13, cy, 0.011], [0, 0, 0, 1], physicsClientId=world.client)
+    monitor.observe("Grip")
+    pb.resetBasePositionAndOrientation(b.body, [cx + 0.2, cy, 0.011], [0, 0, 0, 1], physicsClientId=world.client)
+    record = monitor.end("Lift")  # further still, but the first crossing stays the grip's
+    assert record.insecure and record.crossed_during == {b.index: "Grip"}
+    assert a.index not in record.crossed_during
+
+
 @pytest.mark.parametrize("pick_lower", [True, False])
 def test_a_pick_records_what_rested_on_the_picked_object(world, pick_lower):
     cx, cy = PILE_CENTER[0], PILE_CENTER[1]
