@@ -117,5 +117,8 @@ class RunContext:
     # The widest the pads can be apart now: the last Release's opening (closing only narrows it; unknown at
     # the start, so the full opening). ExecuteTrajectory checks the fingertips against it.
     hand_gap_m: float = KG2.max_opening_m
+    # The gap the last Release commanded (the pre-shape of an approach, or the full opening): what Release
+    # no_wider lets go to inside a pile. Commanded, not measured: a KG-2 reaches it only roughly.
+    commanded_gap_m: float = KG2.max_opening_m
     # Replay only: the logged perception that stands in for the detectors (executive.runlog.counterfactual).
     recorded: Any = None

@@ -50,7 +50,8 @@ class Release(_HandMotion):
     ID = "Release"
     DESCRIPTION = (
         "Open the hand, fully or to a given gap between the pads (the pre-shape before an approach, so the open "
-        "fingers fit where the grasp was checked to fit); SUCCESS once the fingers have stopped."
+        "fingers fit where the grasp was checked to fit); with no_wider, never wider than the last Release "
+        "opened it (letting go inside a pile); SUCCESS once the fingers have stopped."
     )
     PORTS = (
         InputPort(
@@ -59,11 +60,21 @@ class Release(_HandMotion):
             default=KG2.max_opening_m,
             description="gap between the pads to open to (m); the full 0.085 by default",
         ),
+        InputPort(
+            "no_wider",
+            bool,
+            default=False,
+            description="open no wider than the last Release opened it (an approach's pre-shape, the gap the grasp "
+            "was checked to fit at): fingers opening wider down in the pile push the neighbours aside",
+        ),
     )
 
     def command(self) -> None:
         opening = self.get_input("opening")
+        if self.get_input("no_wider"):
+            opening = min(opening, self.context.commanded_gap_m)
         full = opening >= KG2.max_opening_m
+        self.context.commanded_gap_m = KG2.max_opening_m if full else max(0.0, opening)
         self.context.backend.gripper.open(None if full else opening)
         exact = getattr(self.context.backend.gripper, "pre_shape_exact", False)
         self.context.hand_gap_m = max(0.0, opening) if exact and not full else KG2.max_opening_m

@@ -380,6 +380,25 @@ def test_a_low_leaning_approach_runs_only_with_the_hand_pre_shaped_to_the_planne
     assert PlanPick.check_ports({"opening": 0.0}, 0) == ["port 'opening': expected metres in (0, 0.085], got 0.0"]
 
 
+def test_release_no_wider_lets_go_at_the_pre_shape_and_opens_fully_only_after_a_full_opening():
+    ctx = context()
+    gripper = ctx.backend.gripper
+    _tick(_node(Release, {"opening": "0.06"}, ctx)[0])  # the approach's pre-shape
+    gripper.close(20.0)
+    _tick(_node(Release, {"no_wider": "true"}, ctx)[0])  # letting go down in the pile
+    assert gripper.opened_to == pytest.approx(0.06) and ctx.hand_gap_m == pytest.approx(0.06)
+    _tick(_node(Release, {"opening": "0.04", "no_wider": "true"}, ctx)[0])  # narrower than that: as asked
+    assert gripper.opened_to == pytest.approx(0.04)
+    _tick(_node(Release, {}, ctx)[0])  # over the tray: fully open
+    _tick(_node(Release, {"no_wider": "true"}, ctx)[0])
+    assert gripper.opened_to is None and ctx.hand_gap_m == pytest.approx(0.085)
+    # On a hand whose pre-shape is only roughly the gap asked for, it still lets go at the pre-shape asked for.
+    gripper.pre_shape_exact = False
+    _tick(_node(Release, {"opening": "0.05"}, ctx)[0])
+    _tick(_node(Release, {"no_wider": "true"}, ctx)[0])
+    assert gripper.opened_to == pytest.approx(0.05) and ctx.hand_gap_m == pytest.approx(0.085)
+
+
 def test_plan_pick_shake_off_turns_the_wrist_in_the_retreat_and_checks_its_range():
     from robot.grasp_pose import top_down_grasp
 
