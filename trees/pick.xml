@@ -52,11 +52,13 @@
     </Sequence>
   </BehaviorTree>
 
-  <!-- After a failed pick: open the hand, back it out of the pile along its approach (PlanToObserve's
-       clear_height), go back to the observe pose, then report the failure. -->
+  <!-- After a failed pick: let go of whatever is held, the fingers no wider than the approach's pre-shape
+       (no_wider: opening them fully down in the pile pushed neighbours over, after a grip that failed on
+       pile 3,300,180), back the hand out of the pile along its approach (PlanToObserve's clear_height), go
+       back to the observe pose, then report the failure. -->
   <BehaviorTree ID="RecoverToObserve">
     <Sequence>
-      <Release name="DropWhateverIsHeld"/>
+      <Release name="DropWhateverIsHeld" no_wider="true"/>
       <PlanToObserve plan="{recovery}"/>
       <ExecuteTrajectory name="BackToObserve" plan="{recovery}" segment="to_observe" pick_target="-1"/>
       <AlwaysFailure/>

@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 from executive.bench.paired import bootstrap_ratio_ci
 from executive.bench.unstack_report import GRASP_KINDS, TARGET_KINDS, piles_without
-from executive.commands.options import DEFAULT_MAX_TICKS, parse_range, positive, writable_dir
+from executive.commands.options import DEFAULT_MAX_TICKS, parse_range, parse_seeds, positive, writable_dir
 from executive.errors import UsageError
 
 DEFAULT_SEED = 3_000_000
@@ -31,6 +31,9 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("unstack", help="clearing rate and safety of tree files on seeded twin piles")
     p.add_argument("--scenes", type=int, default=20)
     p.add_argument("--seed", type=int, default=DEFAULT_SEED)
+    p.add_argument("--seeds", default=None,
+                   help="exactly these piles instead of --scenes from --seed: S1,S2,… or a file with one seed a line "
+                        "(re-running just the piles a change can reach)")
     p.add_argument("--trees", nargs="+", required=True, help="tree files to compare")
     p.add_argument("--objects", default="3:6", help="objects per pile, MIN:MAX")
     p.add_argument("--workers", type=int, default=1)
@@ -206,7 +209,7 @@ def run(args) -> int:
     log_dir = str(out / "logs") if out else None
     if log_dir:
         Path(log_dir).mkdir(exist_ok=True)
-    seeds = [args.seed + k for k in range(args.scenes)]
+    seeds = parse_seeds(args.seeds, "--seeds") if args.seeds else [args.seed + k for k in range(args.scenes)]
     jobs = [(t, seed, objects, log_dir, args.max_ticks) for seed in seeds for t in trees]
     searches = [(seed, objects) for seed in seeds]  # once per pile, whatever the number of trees
     bar = tqdm(total=len(searches) + len(jobs), desc="secure-order search, then episodes", unit="job")
@@ -224,9 +227,10 @@ def run(args) -> int:
     records.sort(key=lambda r: (trees.index(r["tree"]), r["seed"]))
     result = {
         "trees": {t: aggregate([r for r in records if r["tree"] == t]) for t in trees},
-        "scenes": args.scenes,
-        "seed": args.seed,
+        "scenes": len(seeds),
+        "seed": seeds[0],
         "objects": list(objects),
+        **({"seeds": seeds} if args.seeds else {}),
     }
     if out:
         from executive.bench.unstack_report import write_report

@@ -41,3 +41,32 @@ def writable_dir(path: str, option: str) -> Path:
     if not os.access(p, os.W_OK):
         raise UsageError(f"{option}: directory {path!r} is not writable")
     return p
+
+
+def parse_seeds(text: str, option: str) -> list[int]:
+    """'5,7,9' or a file with one seed per line ('#' comments and blank lines skipped) → [5, 7, 9]; each seed
+    a whole number ≥ 0, none twice."""
+    path = Path(text)
+    if path.is_file():
+        items = []
+        for number, line in enumerate(path.read_text().splitlines(), 1):
+            line = line.split("#", 1)[0].strip()
+            if line:
+                items.append((f"{path}:{number}", line))
+    else:
+        items = [(f"item {k}", item.strip()) for k, item in enumerate(text.split(","), 1)]
+    seeds: list[int] = []
+    for where, item in items:
+        try:
+            seed = int(item)
+        except ValueError:
+            raise UsageError(f"{option}: {where}: expected a whole-number seed, got {item!r}") from None
+        if seed < 0:
+            raise UsageError(f"{option}: {where}: a seed must be at least 0, got {seed}")
+        if seed in seeds:
+            raise UsageError(f"{option}: {where}: seed {seed} is given twice")
+        seeds.append(seed)
+    if not seeds:
+        raise UsageError(f"{option}: no seeds in {text!r}")
+    return seeds
+

@@ -65,6 +65,9 @@ def test_two_scene_smoke_run(tmp_path, capsys):
         (["--objects", "3:12"], "--objects"),
         (["--objects", "5:3"], "--objects"),
         (["--trees", "trees/no_such_tree.xml"], "no_such_tree.xml"),
+        (["--seeds", "3000000,x"], "--seeds: item 2: expected a whole-number seed, got 'x'"),
+        (["--seeds", "5,-1"], "--seeds: item 2: a seed must be at least 0, got -1"),
+        (["--seeds", "5,6,5"], "--seeds: item 3: seed 5 is given twice"),
     ],
 )
 def test_bad_options_exit_2_naming_the_option(argv, message, capsys):
@@ -74,6 +77,22 @@ def test_bad_options_exit_2_naming_the_option(argv, message, capsys):
     rc = main(["bench", "unstack", *[x for kv in base.items() for x in kv]])
     assert rc == 2
     assert message in capsys.readouterr().err
+
+
+def test_seeds_come_from_a_list_or_a_file_whose_bad_line_is_named(tmp_path):
+    from executive.commands.options import parse_seeds
+    from executive.errors import UsageError
+
+    assert parse_seeds("3300005, 3300016", "--seeds") == [3300005, 3300016]
+    listed = tmp_path / "piles.txt"
+    listed.write_text("# the piles a change can reach\n3300005\n\n3300016  # a comment\n")
+    assert parse_seeds(str(listed), "--seeds") == [3300005, 3300016]
+    listed.write_text("3300005\n33OO016\n")
+    with pytest.raises(UsageError, match=r"piles.txt:2: expected a whole-number seed, got '33OO016'"):
+        parse_seeds(str(listed), "--seeds")
+    listed.write_text("# nothing\n")
+    with pytest.raises(UsageError, match="no seeds"):
+        parse_seeds(str(listed), "--seeds")
 
 
 def test_the_table_counts_piles_without_a_secure_order_in_words():
