@@ -174,7 +174,8 @@
     </Action>
     <Action ID="Release">
       <input_port name="opening" type="float" default="0.085">gap between the pads to open to (m); the full 0.085 by default</input_port>
-      <description>Open the hand, fully or to a given gap between the pads (the pre-shape before an approach, so the open fingers fit where the grasp was checked to fit); SUCCESS once the fingers have stopped.</description>
+      <input_port name="no_wider" type="bool" default="false">open no wider than the last Release opened it (an approach's pre-shape, the gap the grasp was checked to fit at): fingers opening wider down in the pile push the neighbours aside</input_port>
+      <description>Open the hand, fully or to a given gap between the pads (the pre-shape before an approach, so the open fingers fit where the grasp was checked to fit); with no_wider, never wider than the last Release opened it (letting go inside a pile); SUCCESS once the fingers have stopped.</description>
     </Action>
     <Action ID="SelectGrasp">
       <input_port name="graph" type="StackGraph">detections</input_port>
