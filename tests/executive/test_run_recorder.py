@@ -13,6 +13,7 @@ from tests.executive.nodes.fake_world import context, frame_with_boxes
 class _Record:
     insecure: bool = False
     disturbed: dict = field(default_factory=dict)
+    crossed_during: dict = field(default_factory=dict)
     picked_label: str | None = "box"
     resting_on_picked: list = field(default_factory=list)
 
@@ -24,7 +25,10 @@ class _Monitor:
     def begin(self, target) -> None:
         self.active = True
 
-    def end(self) -> _Record:
+    def observe(self, phase: str = "") -> None:
+        pass
+
+    def end(self, phase: str = "") -> _Record:
         self.active, self.ended = False, self.ended + 1
         return _Record()
 
