@@ -3,19 +3,9 @@ and the test lift's frames in between do not end it."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 from executive.run import RunRecorder
 from tests.executive.nodes.fake_world import context, frame_with_boxes
-
-
-@dataclass
-class _Record:
-    insecure: bool = False
-    disturbed: dict = field(default_factory=dict)
-    crossed_during: dict = field(default_factory=dict)
-    picked_label: str | None = "box"
-    resting_on_picked: list = field(default_factory=list)
+from twin.episode import PickRecord
 
 
 class _Monitor:
@@ -28,9 +18,10 @@ class _Monitor:
     def observe(self, phase: str = "") -> None:
         pass
 
-    def end(self, phase: str = "") -> _Record:
+    def end(self, phase: str = "") -> PickRecord:
+        # The real record type, so a field the recorder reads cannot drift from what the monitor returns.
         self.active, self.ended = False, self.ended + 1
-        return _Record()
+        return PickRecord(target_index=None, picked_label="box")
 
 
 def test_a_mid_pick_frame_does_not_end_the_pick_but_the_next_round_s_does():
