@@ -19,6 +19,13 @@ point by point along the same camera rays, in the base frame:
   twentieth session's learned benchmark a bar lifted the book it lay on (pile 3,300,051), its box holding
   both, and the box-wide exclusion saw nothing rise. Without a top face (no depth at the grasp's centre)
   the detection box, grown by the margin, stands in;
+- except what stands above the target's top face: a point higher in `before` than the face's highest point
+  by ABOVE_FACE_M cannot be the target's (its sides fall away below its top face). Such a point is compared
+  even inside the face's margin and footprint, and inside the hand's box too where it is not the hand: the
+  `gripped` frame sees the same height there as `before` (the hand was not in front of it), outside the
+  hand's silhouette in `gripped` swept along the test lift's way up the image. What lies on the target lies
+  right there, between the fingers and under the palm: in the twenty-seventh session's learned benchmark a
+  plate rode on a book to the tray (pile 3,300,107), its pixels all inside the hand's box or the face's margin;
 - `gripped` (after the grip, before the test lift) against `lifted` (at the test lift): whatever else
   rose by min_rise … max_rise between them rose with the object. Comparing with `gripped` rather than
   `before` leaves out what the approach and the grip moved: that happened already, lifting did not do it;
@@ -52,6 +59,11 @@ HAND_REACH_UP_M = 0.30
 # lying can below the crest the face covers): a neighbour resting on the target or under it reaches further.
 FOOTPRINT_MARGIN_M = 0.01
 FOOTPRINT_CELL_M = 0.002  # the top-down grid the face's footprint is drawn on
+# Higher than the target's top face by this much (m), a point is not the target's: something on it.
+ABOVE_FACE_M = 0.01
+# The hand's silhouette in `gripped` is swept this far along the test lift's way (m, the longest test lift)
+# and grown by this many pixels, to cover where the hand is in `lifted`.
+SILHOUETTE_MARGIN_PX = 3
 
 
 @dataclass(frozen=True)
@@ -99,6 +111,40 @@ def near_footprint(points_base: np.ndarray, valid: np.ndarray, face: np.ndarray,
     return near
 
 
+def project(frame: RGBDFrame, point_base: np.ndarray) -> np.ndarray:
+    """Where a base-frame point lies in the image (u, v, pixels)."""
+    t = frame.T_base_camera
+    c = (np.asarray(point_base) - t[:3, 3]) @ t[:3, :3]
+    k = frame.intrinsics
+    return np.array([k.fx * c[0] / c[2] + k.cx, k.fy * c[1] / c[2] + k.cy])
+
+
+def swept(mask: np.ndarray, motion_uv: np.ndarray, margin_px: int) -> np.ndarray:
+    """The mask moved along motion_uv (pixels) in one-pixel steps, every step kept, grown by margin_px."""
+    steps = int(np.ceil(np.abs(motion_uv).max())) + 1
+    m8, out = mask.astype(np.uint8), np.zeros(mask.shape, np.uint8)
+    for k in range(steps + 1):
+        du, dv = motion_uv * k / steps
+        out |= cv2.warpAffine(m8, np.float32([[1, 0, du], [0, 1, dv]]), (mask.shape[1], mask.shape[0]),
+                              flags=cv2.INTER_NEAREST)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * margin_px + 1, 2 * margin_px + 1))
+    return cv2.dilate(out, kernel).astype(bool)
+
+
+def hand_in_view(
+    before: RGBDFrame, box: np.ndarray, p0: np.ndarray, p1: np.ndarray, valid: np.ndarray, T_base_ee: np.ndarray,
+    unchanged_m: float,
+) -> np.ndarray:
+    """Of the pixels inside the hand's box at the test lift (`box`), those that may show the hand: all but where
+    the `gripped` frame sees the same height as `before` (within unchanged_m) outside the hand's silhouette in
+    `gripped`, swept up the image along the test lift's way."""
+    changed = np.abs(p1[..., 2] - p0[..., 2]) >= unchanged_m
+    silhouette = hand_mask(p1, T_base_ee) & changed & valid
+    origin, approach = T_base_ee[:3, 3], T_base_ee[:3, 2]
+    motion = project(before, origin) - project(before, origin + HAND_BELOW_TIPS_M * approach)
+    return box & (changed | swept(silhouette, motion, SILHOUETTE_MARGIN_PX))
+
+
 def check_lift(
     before: RGBDFrame,
     gripped: RGBDFrame,
@@ -132,12 +178,18 @@ def check_lift(
     compared &= (p0[..., 0] >= region_min[0]) & (p0[..., 0] <= region_max[0])
     compared &= (p0[..., 1] >= region_min[1]) & (p0[..., 1] <= region_max[1])
     compared &= (p1[..., 2] - p0[..., 2] <= max_rise) & (p2[..., 2] - p0[..., 2] <= max_rise)  # the arm in front
-    compared &= ~hand_mask(p2, T_base_ee)
-    if target_face is not None and target_face.any():
+    if target_face is not None and (target_face & valid0).any():
+        face_top = float(np.percentile(p0[..., 2][target_face & valid0], 98))
+        above = valid0 & (p0[..., 2] > face_top + ABOVE_FACE_M)
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * margin_px + 1, 2 * margin_px + 1))
-        compared &= ~cv2.dilate(target_face.astype(np.uint8), kernel).astype(bool)
-        compared &= ~near_footprint(p0, valid0, target_face, FOOTPRINT_MARGIN_M)
+        target = cv2.dilate(target_face.astype(np.uint8), kernel).astype(bool)
+        target |= near_footprint(p0, valid0, target_face, FOOTPRINT_MARGIN_M)
+        compared &= ~(target & ~above)
+        box = hand_mask(p2, T_base_ee)
+        compared &= ~(box & ~above)
+        compared &= ~hand_in_view(before, box, p0, p1, valid0 & valid1, T_base_ee, min_rise)
     else:
+        compared &= ~hand_mask(p2, T_base_ee)
         h, w = compared.shape
         x1, y1, x2, y2 = target_box
         u0, v0 = max(0, int(np.floor(x1)) - margin_px), max(0, int(np.floor(y1)) - margin_px)

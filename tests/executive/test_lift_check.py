@@ -76,6 +76,30 @@ def test_the_hand_is_left_out_only_where_the_hand_is():
     assert check_lift(before, gripped, lifted, elsewhere, box, margin_px=4).raised(60)
 
 
+def test_something_resting_on_the_target_between_the_fingers_is_found():
+    # A small thing lying on the target, beside the grasp's centre: between the fingers, inside the hand's box
+    # and the face's margin, but higher than the target's top face. It rides up with the target.
+    rider = (0.0, -0.515, 0.012, 0.01, 0.07)
+    before = frame_with_boxes([TARGET, rider])
+    gripped = frame_with_boxes([TARGET, rider, *FINGERS])
+    face = top_face_mask(before, *_box_center(pixel_box(*TARGET)))
+    assert face is not None
+    fingers_up = [_raised(f) for f in FINGERS]
+    alone = frame_with_boxes([_raised(TARGET), rider, *fingers_up])
+    assert not _check(before, gripped, alone, face=face).raised(60)
+    both = frame_with_boxes([_raised(TARGET), _raised(rider), *fingers_up])
+    result = _check(before, gripped, both, face=face)
+    assert result.raised(60) and result.patch_rise_m == pytest.approx(LIFT, abs=1e-3)
+    u0, v0, u1, v1 = pixel_box(*rider)
+    u, v = result.patch_center_uv
+    assert u0 <= u <= u1 and v0 <= v <= v1
+    # Where the hand stood in front of it in the frame after the grip, it is the hand's.
+    over = (0.0, -0.515, 0.014, 0.012, 0.09)  # a finger part right above the rider
+    gripped_over = frame_with_boxes([TARGET, rider, *FINGERS, over])
+    covered = frame_with_boxes([_raised(TARGET), _raised(rider), *fingers_up, _raised(over)])
+    assert not _check(before, gripped_over, covered, face=face).raised(60)
+
+
 def test_the_arm_in_front_of_the_pile_is_left_out():
     forearm = (-0.12, -0.40, 0.03, 0.06, 0.30)  # far above anything in `before`
     before = frame_with_boxes([TARGET, NEIGHBOUR])
