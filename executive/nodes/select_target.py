@@ -59,7 +59,8 @@ class SelectTarget(_SelectBase):
         "detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). "
         "With rise > 0 (and prefer=height), an object under a detection that overlaps its box and stands more "
         "than rise higher in the depth image counts as covered too. Skips objects tried on this frame, and "
-        "objects set back after a test lift (a detection whose box overlaps a set_back box by IoU > 0.5); the "
+        "objects set back after a test lift (the detection that overlaps a set_back box most, by IoU > 0.5, and its "
+        "copies: detections overlapping that one by IoU > 0.7); the "
         "detection under the centre of what rose at that test lift counts as resting on the set-back object, "
         "whatever the network says of the pair. With deadlock=highest, when every object counts as covered (the "
         "relations contradict each other: some object of a real pile has nothing on it), the highest object not "
@@ -155,8 +156,14 @@ class SelectTarget(_SelectBase):
         return self._finish(frame, graph, target, decision)
 
 
+# A detection overlapping the set-back object's by more than this IoU is another detection of that object, as
+# SelectGrasp's duplicate_iou takes it; one overlapping less is another object (one lying on it, its box inside).
+SAME_OBJECT_IOU = 0.7
+
+
 def set_back_detections(graph: StackGraph, set_back, iou: float = 0.5) -> list[int]:
-    """Indices of the detections that overlap a set-back box by more than iou."""
+    """Indices of the set-back objects' detections: for each set-back box, the detection that overlaps it most
+    (by more than iou) and the detections that overlap that one by more than SAME_OBJECT_IOU (its copies)."""
     return sorted({i for entry in set_back_entries(set_back) for i in _detections_at(graph, entry["box"], iou)})
 
 
@@ -181,7 +188,17 @@ def risers(graph: StackGraph, set_back, iou: float = 0.5) -> tuple[tuple[int, in
 
 
 def _detections_at(graph: StackGraph, box: tuple, iou: float) -> list[int]:
-    return [i for i, d in enumerate(graph.detections) if box_iou(d.box_xyxy, box) > iou]
+    """The object a set-back box stands for: its best-overlapping detection (IoU > iou) and that one's copies.
+    Not every detection over iou: another object's box can hold most of the set-back one's (on pile 3,300,029,
+    twenty-eighth session, a bar's box overlapped the set-back duck's by IoU 0.54; the bar was left out with it,
+    and nothing else was free)."""
+    overlaps = [box_iou(d.box_xyxy, box) for d in graph.detections]
+    if not overlaps or max(overlaps) <= iou:
+        return []
+    best = int(np.argmax(overlaps))
+    same = graph.detections[best].box_xyxy
+    return [i for i, d in enumerate(graph.detections)
+            if i == best or (overlaps[i] > iou and box_iou(d.box_xyxy, same) > SAME_OBJECT_IOU)]
 
 
 def object_heights(frame: RGBDFrame, graph: StackGraph) -> list[float]:

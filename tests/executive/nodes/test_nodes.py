@@ -26,7 +26,7 @@ from executive.nodes import (
 )
 from executive.nodes.attempts import remember
 from executive.nodes.plan import transit_height
-from executive.nodes.select_target import risers
+from executive.nodes.select_target import risers, set_back_detections
 from executive.nodes.verify import box_iou, riser_outside_box, set_back_entry
 from perception.types import Detection, GraspRect, StackGraph
 from tests.executive.nodes.fake_world import context, frame_with_boxes, pixel_box
@@ -150,14 +150,14 @@ def test_select_target_rejects_an_unknown_preference():
 
 def test_select_topmost_picks_the_highest_top():
     ctx = context()
-    boxes = [BOXES[0], (0.10, -0.45, 0.02, 0.02, 0.09), BOXES[2]]
+    boxes = [BOXES[0], (-0.10, -0.45, 0.02, 0.02, 0.09), BOXES[2]]
     dets = [Detection(pixel_box(*b), "box", 0.9, k) for k, b in enumerate(boxes)]
     node, bb = _node(
         SelectTopmost,
         {"graph": "{graph}", "frame": "{frame}", "target": "{target}"},
         ctx,
         graph=StackGraph(dets, np.zeros((3, 3))),
-        frame=frame_with_boxes(boxes[:2]),
+        frame=frame_with_boxes(boxes),
     )
     assert _tick(node) == Status.SUCCESS and bb.root.get("target") == 1
     # Set back after a test lift: the next highest goes first.
@@ -166,7 +166,7 @@ def test_select_topmost_picks_the_highest_top():
         {"graph": "{graph}", "frame": "{frame}", "target": "{target}"},
         ctx,
         graph=StackGraph(dets, np.zeros((3, 3))),
-        frame=frame_with_boxes(boxes[:2]),
+        frame=frame_with_boxes(boxes),
         set_back=[dets[1].box_xyxy],
     )
     assert _tick(set_back) == Status.SUCCESS and bb.root.get("target") == 0
@@ -594,6 +594,22 @@ def test_select_target_takes_what_rose_at_a_test_lift_to_rest_on_the_set_back_ob
     u1, v1 = (bx1 + bx2) / 2, (by1 + by2) / 2
     assert risers(graph, [set_back_entry(graph.detections[2].box_xyxy, (u1, v1))]) == ((1, 2),)
     assert risers(graph, [set_back_entry(graph.detections[2].box_xyxy, None)]) == ()
+
+
+def test_a_set_back_box_stands_for_one_object_and_its_copies():
+    set_back_box = (100.0, 100.0, 200.0, 160.0)
+    dets = [
+        Detection((101.0, 101.0, 199.0, 161.0), "duck", 0.5, 0),  # the set-back object, seen again
+        Detection((103.0, 99.0, 201.0, 158.0), "duck", 0.4, 1),  # a copy of it
+        Detection((85.0, 92.0, 215.0, 168.0), "bar", 0.6, 2),  # a larger object holding most of it: IoU 0.6
+        Detection((300.0, 100.0, 360.0, 160.0), "can", 0.9, 3),
+    ]
+    graph = StackGraph(dets, np.zeros((4, 4)))
+    assert box_iou(dets[2].box_xyxy, set_back_box) > 0.5
+    assert set_back_detections(graph, [set_back_entry(set_back_box, None)]) == [0, 1]
+    loose = (80.0, 95.0, 215.0, 170.0)  # overlaps 2 best, 0 and 1 by less than 0.7 with 2
+    assert set_back_detections(graph, [set_back_entry(loose, None)]) == [2]
+    assert set_back_detections(graph, [set_back_entry((500.0, 400.0, 540.0, 440.0), None)]) == []
 
 
 def test_what_rose_inside_the_targets_own_box_names_no_riser():
