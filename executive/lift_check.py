@@ -111,12 +111,10 @@ def near_footprint(points_base: np.ndarray, valid: np.ndarray, face: np.ndarray,
     return near
 
 
-def project(frame: RGBDFrame, point_base: np.ndarray) -> np.ndarray:
+def _pixel(frame: RGBDFrame, point_base: np.ndarray) -> np.ndarray:
     """Where a base-frame point lies in the image (u, v, pixels)."""
     t = frame.T_base_camera
-    c = (np.asarray(point_base) - t[:3, 3]) @ t[:3, :3]
-    k = frame.intrinsics
-    return np.array([k.fx * c[0] / c[2] + k.cx, k.fy * c[1] / c[2] + k.cy])
+    return np.array(frame.intrinsics.project((np.asarray(point_base) - t[:3, 3]) @ t[:3, :3]))
 
 
 def swept(mask: np.ndarray, motion_uv: np.ndarray, margin_px: int) -> np.ndarray:
@@ -141,7 +139,7 @@ def hand_in_view(
     changed = np.abs(p1[..., 2] - p0[..., 2]) >= unchanged_m
     silhouette = hand_mask(p1, T_base_ee) & changed & valid
     origin, approach = T_base_ee[:3, 3], T_base_ee[:3, 2]
-    motion = project(before, origin) - project(before, origin + HAND_BELOW_TIPS_M * approach)
+    motion = _pixel(before, origin) - _pixel(before, origin + HAND_BELOW_TIPS_M * approach)
     return box & (changed | swept(silhouette, motion, SILHOUETTE_MARGIN_PX))
 
 
