@@ -480,6 +480,9 @@ class GripperSettings:
     reached_units: float = 30.0
     holding_margin_units: float = 200.0  # stalled this far short of closed = something between the fingers
     squeeze_units_per_newton: float = 20.0  # position lead kept past the contact point, per newton of limit
+    # A held object keeps the fingers short of the squeeze target by the lead; fingers that have closed
+    # more than this fraction of the lead past where they stalled have lost what they held.
+    slip_fraction: float = 0.5
     timeout_s: float = 5.0
 
 
@@ -511,6 +514,8 @@ class KinovaGen2Gripper:
         self.clock = clock
         self._holding = False
         self._closing = False
+        self._stalled_at = 0.0  # where the last close stalled (mean finger units), and the lead it squeezes with
+        self._squeeze_units = 0.0
         self._monitor: threading.Thread | None = None
         self._cancel = threading.Event()
         self.fault: BaseException | None = None
@@ -544,11 +549,19 @@ class KinovaGen2Gripper:
         return self._monitor is not None and self._monitor.is_alive()
 
     def is_holding(self) -> bool:
-        """True when the last close stalled short of closed and the fingers are still short of closed."""
+        """True when the last close stalled short of closed and the fingers are still short of closed and,
+        with a squeeze lead of at least twice `reached_units`, have not run on past the stall by
+        `slip_fraction` of that lead: the hand's position loop drives fingers whose object slipped out on to
+        the squeeze target (lighter squeezes are too close to the target to tell)."""
         if self.is_moving() or not (self._closing and self._holding):
             return False
-        closed_at = FINGER_CLOSED_UNITS - self.settings.holding_margin_units
-        return bool(self.finger_units().mean() < closed_at)
+        s = self.settings
+        units = float(self.finger_units().mean())
+        if units >= FINGER_CLOSED_UNITS - s.holding_margin_units:
+            return False
+        if self._squeeze_units >= 2 * s.reached_units:
+            return units < self._stalled_at + s.slip_fraction * self._squeeze_units
+        return True
 
     def wait(self, timeout: float | None = None) -> bool:
         monitor = self._monitor
@@ -602,6 +615,7 @@ class KinovaGen2Gripper:
                         stalled_at = float(units.mean())
                         if self._closing and stalled_at < FINGER_CLOSED_UNITS - s.holding_margin_units:
                             self._holding = True
+                            self._stalled_at, self._squeeze_units = stalled_at, squeeze_units
                             self._command(stalled_at + squeeze_units)
                         return
                 if now - start > s.timeout_s:

@@ -2,7 +2,9 @@
 <!-- Shared subtrees: executing a planned pick, and recovering to the observe pose after a failure. -->
 <root BTCPP_format="4" main_tree_to_execute="ExecutePick">
   <!-- Carry out a validated pick plan: pre-grasp, approach, close, lift, check the hand holds it,
-       carry it to the drop zone, open, go back to the observe pose. The hand closes twice: first with a
+       carry it to the drop zone, check it is still in the hand (StillHeld: an object that slipped out on the
+       way lies somewhere outside the camera's view, and the pick fails so the log says so), open, go back to
+       the observe pose. The hand closes twice: first with a
        touch (0.3 N a finger, less than the friction that holds the lightest object where it lies), so the
        finger that arrives first stops on the object instead of pushing it across by the grasp's centring
        error into whatever rests or leans on it; then with the grip's 20 N, from both sides at once. -->
@@ -16,6 +18,7 @@
       <ExecuteTrajectory name="Lift" plan="{plan}" segment="lift" pick_target="{target}"/>
       <VerifyHeld/>
       <ExecuteTrajectory name="Transfer" plan="{plan}" segment="transfer" pick_target="{target}"/>
+      <VerifyHeld name="StillHeld"/>
       <Release/>
       <ExecuteTrajectory name="Retreat" plan="{plan}" segment="retreat" pick_target="{target}"/>
     </Sequence>
@@ -47,6 +50,7 @@
       <ExecuteTrajectory name="Lift" plan="{plan}" segment="lift" pick_target="{target}"/>
       <VerifyHeld/>
       <ExecuteTrajectory name="Transfer" plan="{plan}" segment="transfer" pick_target="{target}"/>
+      <VerifyHeld name="StillHeld"/>
       <Release/>
       <ExecuteTrajectory name="Retreat" plan="{plan}" segment="retreat" pick_target="{target}"/>
     </Sequence>

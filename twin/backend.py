@@ -27,7 +27,12 @@ EE_LINK = "j2n6s200_end_effector"
 FINGER_CLOSED_M = 0.0425
 FINGER_SPEED_M_S = 0.05
 STALL_SPEED_M_S = 1e-3  # a closing finger slower than this has met the object
-FINGER_LATCH_SQUEEZE_M = 0.003  # a stalled finger's frozen command lies this far inside the object
+FINGER_STALL_GAP_M = 0.003  # ... when its motor is told to be at least this much further in
+# The worm gear's ratchet: while the hand closes, each finger's lower (open-side) joint limit follows it
+# inward this far behind, held by up to FINGER_GEAR_HOLD_N (the gear, not the motor, resists an object
+# pushing the finger open).
+FINGER_RATCHET_SLACK_M = 0.0002
+FINGER_GEAR_HOLD_N = 500.0
 # Opening is not force-limited: the fingers open with their motors' full effort (the URDF's finger
 # effort limit). Opened with only a grasp's 20 N, a finger on a held can stayed shut: PyBullet resolves
 # some cylinder-against-box contacts with the normal the wrong way round, the contact then pushes the
@@ -153,11 +158,17 @@ class TwinGripper:
     """Two prismatic fingers closing with a force limit; 'holding' = stalled short of closed.
 
     The KG-2's fingers are driven through worm gears, which the object cannot back-drive: a finger
-    that has stalled on the object stays where it stalled. The twin models that with a latch: once a
-    finger stops short of its command, its command freezes a few millimetres inside the object, so it
-    keeps squeezing with its force limit but no longer follows the object outwards. Without the latch
-    both fingers push with the same saturated force and the held object floats sideways between them
-    under the arm's accelerations until one finger reaches its open stop and the object slips out.
+    moves in under its motor's force limit, and nothing pushes it back out. The twin models the gear
+    as a ratchet: while the hand closes, each finger's open-side joint limit follows it inward
+    (FINGER_RATCHET_SLACK_M behind) and holds with the gear's force, while the motor stays commanded
+    shut with the grip's force. A finger that meets the object stays where it met it and squeezes; if
+    the object slips out, both fingers run on to closed and `is_holding` reads False, as on the arm.
+
+    Without the gear both fingers push with the same saturated force and a held object floats sideways
+    between them under the arm's accelerations. Until the twenty-ninth session the twin froze a stalled
+    finger's position command 3 mm inside the object instead; the motor held that only with its 20 N,
+    the object shoved one finger up to 6 mm open while it was carried, and in 9 of the 200 benchmark
+    piles a held object slipped out on the way to the tray, the fingers still reading 'holding'.
     """
 
     pre_shape_exact = True  # prismatic fingers driven to exactly the commanded gap
@@ -170,7 +181,8 @@ class TwinGripper:
         self._closing = False
         self._command = np.zeros(2)  # per finger: where its motor is told to be now
         self._force = FINGER_OPEN_FORCE_N
-        self._latched: list[float | None] = [None, None]  # per finger: the frozen command
+        self._ratchet = [0.0, 0.0]  # per finger: the open-side limit the gear holds it at (0 = open stop)
+        self._on_object = [False, False]  # per finger: stalled on the object during this close
         for j in self.joints:
             pb.changeDynamics(
                 world.arm, j, lateralFriction=friction, spinningFriction=0.01, physicsClientId=world.client
@@ -182,24 +194,29 @@ class TwinGripper:
         # (PyBullet's maxJointVelocity would limit every joint of the arm, not just the fingers).
         step = FINGER_SPEED_M_S * DT
         self._command = np.clip(self._target, self._command - step, self._command + step)
-        commands = [float(c) for c in self._command]
         if self._closing:
             q, dq = self.finger_positions(), self.finger_velocities()
             for k in range(2):
-                stalled = abs(dq[k]) < STALL_SPEED_M_S and self._command[k] - q[k] > FINGER_LATCH_SQUEEZE_M
-                if self._latched[k] is None and stalled:
-                    self._latched[k] = float(q[k]) + FINGER_LATCH_SQUEEZE_M
-                if self._latched[k] is not None:
-                    commands[k] = self._latched[k]
+                if abs(dq[k]) < STALL_SPEED_M_S and self._command[k] - q[k] > FINGER_STALL_GAP_M:
+                    self._on_object[k] = True
+                if q[k] - FINGER_RATCHET_SLACK_M > self._ratchet[k] + 1e-5:
+                    self._set_ratchet(k, float(q[k]) - FINGER_RATCHET_SLACK_M)
         pb.setJointMotorControlArray(
             self.world.arm,
             self.joints,
             pb.POSITION_CONTROL,
-            targetPositions=commands,
+            targetPositions=[float(c) for c in self._command],
             forces=[self._force] * 2,
             positionGains=[0.3] * 2,
             targetVelocities=[0.0] * 2,
             physicsClientId=self.world.client,
+        )
+
+    def _set_ratchet(self, k: int, lower: float) -> None:
+        self._ratchet[k] = lower
+        pb.changeDynamics(
+            self.world.arm, self.joints[k], jointLowerLimit=lower, jointUpperLimit=FINGER_CLOSED_M,
+            jointLimitForce=FINGER_GEAR_HOLD_N, physicsClientId=self.world.client,
         )
 
     def open(self, width_m: float | None = None) -> None:
@@ -217,7 +234,10 @@ class TwinGripper:
         # by when Release had already seen still fingers and the arm was retreating.
         self._command = np.clip(self.finger_positions(), 0.0, FINGER_CLOSED_M)
         self._target, self._force, self._closing = target, force, closing
-        self._latched = [None, None]
+        self._on_object = [False, False]
+        if not closing:  # the motor turns the gear back: the finger may open again
+            for k in range(2):
+                self._set_ratchet(k, 0.0)
 
     def finger_positions(self) -> np.ndarray:
         states = pb.getJointStates(self.world.arm, self.joints, physicsClientId=self.world.client)
@@ -229,11 +249,11 @@ class TwinGripper:
 
     def is_moving(self) -> bool:
         """A finger moves, or is still on its way: its ramp has not reached the target and it has not
-        latched on an object (a finger can stand still for a moment after a command, before its motor
+        stalled on the object (a finger can stand still for a moment after a command, before its motor
         overcomes the contact it was pressed into)."""
         if np.any(np.abs(self.finger_velocities()) > 1e-3):
             return True
-        return any(self._latched[k] is None and abs(self._command[k] - self._target) > 1e-6 for k in range(2))
+        return any(not self._on_object[k] and abs(self._command[k] - self._target) > 1e-6 for k in range(2))
 
     @property
     def commanded_shut(self) -> bool:

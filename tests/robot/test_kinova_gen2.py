@@ -496,6 +496,20 @@ def test_gripper_stalls_on_an_object_and_limits_the_squeeze(standin, arm, sdk, f
     assert not gripper.is_holding()
 
 
+def test_gripper_notices_an_object_slipping_out(standin, arm, sdk):
+    """The hand's position loop drives fingers whose object is gone on to the squeeze target: the driver then
+    says it holds nothing (StillHeld before the release sees an object lost on the way to the drop zone)."""
+    standin.set_finger_obstacle(3000.0)
+    gripper = KinovaGen2Gripper(sdk, arm_busy=arm.is_moving)
+    gripper.close(force_limit_n=20.0)
+    assert gripper.wait(3.0) and gripper.is_holding()
+    standin.set_finger_obstacle(1e9)  # the object slips out
+    time.sleep(0.2)
+    np.testing.assert_allclose(gripper.finger_units(), 3000.0 + 20.0 * gripper.settings.squeeze_units_per_newton,
+                               atol=1.0)
+    assert not gripper.is_holding()
+
+
 def test_gripper_refuses_while_the_arm_streams(standin, arm, sdk):
     gripper = KinovaGen2Gripper(sdk, arm_busy=arm.is_moving)
     arm.execute(_ramp(arm.joint_state().position, [10, 0, 0, 0, 0, 0], 1.0))

@@ -7,7 +7,9 @@
  *     point in the FIFO (2000 points) drives the joints for one 10 ms cycle, then the arm stops when the
  *     FIFO runs dry; ANGULAR_POSITION points move towards their target at the limitation speed; MoveHome
  *     drives to the Home pose and sets RetractType READY_STANDBY; fingers move in position mode and stall
- *     against a configurable obstacle;
+ *     against a configurable obstacle, and, like the hand's own position loop, keep driving towards the
+ *     last finger target after the point is done, so a finger whose obstacle goes away (an object slipping
+ *     out of the hand) runs on to that target;
  *   - GetAngularVelocity reports half the true velocity (the firmware quirk), optionally with negative
  *     speeds encoded as 180..360;
  *   - every Send*Trajectory point is recorded with its arrival time, every call is counted;
@@ -195,6 +197,7 @@ static EthernetCommConfig eth_config;
 
 /* simulated arm */
 static float angles[DOF], true_vel[DOF], fingers[3], finger_obstacle;
+static float finger_goal[3]; /* the last position-mode finger target, held after its point is done */
 static float home_speed, default_speed, finger_speed;
 static int homing, retract_type, negative_speed_encoding;
 static TrajectoryPoint fifo[FIFO_SIZE];
@@ -231,6 +234,7 @@ static void reset_state(void) {
     memset(&eth_config, 0, sizeof eth_config);
     for (int j = 0; j < DOF; j++) { angles[j] = home_deg[j]; true_vel[j] = 0; }
     fingers[0] = fingers[1] = fingers[2] = 0;
+    finger_goal[0] = finger_goal[1] = finger_goal[2] = 0;
     finger_obstacle = 1e9f;
     home_speed = 20.0f;
     default_speed = 20.0f;
@@ -263,20 +267,33 @@ static int approach(float *v, float target, float step) {
 }
 
 /* Moves the fingers towards their targets; the obstacle stops them closing. Returns 1 when done. */
-static int move_fingers(const FingersPosition *target) {
+static int track_finger_goals(void) {
     int done = 1;
     for (int i = 0; i < 3; i++) {
-        float goal = clampf(*finger((FingersPosition *)target, i), 0, FINGER_CLOSED);
-        float stop = goal > finger_obstacle ? finger_obstacle : goal; /* a stalled finger counts as done */
+        float stop = finger_goal[i] > finger_obstacle ? finger_obstacle : finger_goal[i]; /* stalled = done */
         if (!approach(&fingers[i], stop, finger_speed * (float)DT)) done = 0;
     }
     return done;
 }
 
+static int move_fingers(const FingersPosition *target) {
+    for (int i = 0; i < 3; i++) finger_goal[i] = clampf(*finger((FingersPosition *)target, i), 0, FINGER_CLOSED);
+    return track_finger_goals();
+}
+
+/* 1 when every finger stands at its goal or against the obstacle: nothing for the hand's loop to do. */
+static int fingers_settled(void) {
+    for (int i = 0; i < 3; i++) {
+        float stop = finger_goal[i] > finger_obstacle ? finger_obstacle : finger_goal[i];
+        if (fingers[i] != stop) return 0;
+    }
+    return 1;
+}
+
 /* One 10 ms controller cycle. */
 static void tick(void) {
     float step[DOF] = {0};
-    int homing_tick = homing;
+    int homing_tick = homing, fingers_driven = 0;
     if (control_on) {
         if (homing) {
             int there = 1;
@@ -299,10 +316,14 @@ static void tick(void) {
                 if (p->Type == 8) { /* ANGULAR_VELOCITY: one cycle per point */
                     for (int j = 0; j < DOF; j++)
                         step[j] = clampf(*actuator(&p->Actuators, j), -max_speed[j], max_speed[j]) * (float)DT;
-                    if (p->HandMode == 2) /* VELOCITY_MODE */
-                        for (int i = 0; i < 3; i++)
+                    if (p->HandMode == 2) { /* VELOCITY_MODE */
+                        for (int i = 0; i < 3; i++) {
                             fingers[i] = clampf(fingers[i] + *finger(&p->Fingers, i) * (float)DT, 0,
                                                finger_obstacle < FINGER_CLOSED ? finger_obstacle : FINGER_CLOSED);
+                            finger_goal[i] = fingers[i];
+                        }
+                        fingers_driven = 1;
+                    }
                     has_current = 0;
                 } else if (p->Type == 2) { /* ANGULAR_POSITION */
                     int there = 1;
@@ -315,7 +336,7 @@ static void tick(void) {
                         there &= approach(&a, *actuator(&p->Actuators, j), speed * (float)DT);
                         step[j] = a - angles[j];
                     }
-                    if (p->HandMode == 1) there &= move_fingers(&p->Fingers); /* POSITION_MODE */
+                    if (p->HandMode == 1) { there &= move_fingers(&p->Fingers); fingers_driven = 1; } /* POSITION_MODE */
                     if (there) has_current = 0;
                 } else {
                     has_current = 0; /* Cartesian and other point types are not simulated: dropped */
@@ -323,6 +344,7 @@ static void tick(void) {
             }
         }
     }
+    if (control_on && !fingers_driven) track_finger_goals();
     int moved = 0;
     for (int j = 0; j < DOF; j++) {
         angles[j] += step[j];
@@ -336,7 +358,7 @@ static void advance(void) {
     long due = (long)((now_s() - t0) / DT);
     long n = due - ticks_done;
     if (n <= 0) return;
-    if (!homing && !has_current && fifo_count == 0) { /* idle: nothing to integrate */
+    if (!homing && !has_current && fifo_count == 0 && fingers_settled()) { /* idle: nothing to integrate */
         for (int j = 0; j < DOF; j++) true_vel[j] = 0;
         ticks_done = due;
         return;
@@ -515,6 +537,7 @@ EXPORT int API(InitFingers)(void) {
     NEED_DEVICE();
     fingers_initialised = 1;
     fingers[0] = fingers[1] = fingers[2] = 0; /* initialisation ends with the hand open */
+    finger_goal[0] = finger_goal[1] = finger_goal[2] = 0;
     return leave(NO_ERROR_KINOVA);
 }
 
