@@ -27,7 +27,12 @@ EE_LINK = "j2n6s200_end_effector"
 FINGER_CLOSED_M = 0.0425
 FINGER_SPEED_M_S = 0.05
 STALL_SPEED_M_S = 1e-3  # a closing finger slower than this has met the object
-FINGER_STALL_GAP_M = 0.003  # ... when its motor is told to be at least this much further in
+# ... when its motor is told to be at least this much further in; the motor's command is then held this
+# far inside the object (the squeeze lead the Kinova driver keeps past the stall, KinovaGen2Gripper).
+FINGER_SQUEEZE_LEAD_M = 0.003
+# Fingers that run on past where they stalled by more than this fraction of the lead (on average) have
+# lost what they held (as the driver's `slip_fraction`).
+FINGER_SLIP_FRACTION = 0.5
 # The worm gear's ratchet: while the hand closes, each finger's lower (open-side) joint limit follows it
 # inward this far behind, held by up to FINGER_GEAR_HOLD_N (the gear, not the motor, resists an object
 # pushing the finger open).
@@ -160,15 +165,21 @@ class TwinGripper:
     The KG-2's fingers are driven through worm gears, which the object cannot back-drive: a finger
     moves in under its motor's force limit, and nothing pushes it back out. The twin models the gear
     as a ratchet: while the hand closes, each finger's open-side joint limit follows it inward
-    (FINGER_RATCHET_SLACK_M behind) and holds with the gear's force, while the motor stays commanded
-    shut with the grip's force. A finger that meets the object stays where it met it and squeezes; if
-    the object slips out, both fingers run on to closed and `is_holding` reads False, as on the arm.
+    (FINGER_RATCHET_SLACK_M behind) and holds with the gear's force. The motor does what the Kinova
+    driver does: it closes until the finger stalls on the object, then its command is held the squeeze
+    lead (FINGER_SQUEEZE_LEAD_M) inside the object, so the finger squeezes with the grip's force without
+    chasing an object that squirts away. If the object slips out, the fingers run on towards their
+    commands and `is_holding` reads False once they have gone half the lead past where they stalled, as
+    the driver's `is_holding` does.
 
     Without the gear both fingers push with the same saturated force and a held object floats sideways
-    between them under the arm's accelerations. Until the twenty-ninth session the twin froze a stalled
-    finger's position command 3 mm inside the object instead; the motor held that only with its 20 N,
-    the object shoved one finger up to 6 mm open while it was carried, and in 9 of the 200 benchmark
-    piles a held object slipped out on the way to the tray, the fingers still reading 'holding'.
+    between them under the arm's accelerations. Until the twenty-ninth session there was no ratchet: the
+    motor's 20 N alone held a stalled finger, carried objects shoved one finger up to 6 mm open, and in
+    9 of the 200 benchmark piles a held object slipped out on the way to the tray; and `is_holding` only
+    asked whether the fingers were short of closed, so a hand whose object had been squeezed out of the
+    pads during the grip (pile 3,300,113: a can, both fingers running 3 mm on and losing contact) went on
+    to the tray empty, reading 'holding'. A first ratchet drove the motors on to fully closed after the
+    stall instead of holding the lead: 84.5 % of those piles cleared against 89.5 %.
     """
 
     pre_shape_exact = True  # prismatic fingers driven to exactly the commanded gap
@@ -182,7 +193,7 @@ class TwinGripper:
         self._command = np.zeros(2)  # per finger: where its motor is told to be now
         self._force = FINGER_OPEN_FORCE_N
         self._ratchet = [0.0, 0.0]  # per finger: the open-side limit the gear holds it at (0 = open stop)
-        self._on_object = [False, False]  # per finger: stalled on the object during this close
+        self._stalled_at: list[float | None] = [None, None]  # per finger: where it met the object, this close
         for j in self.joints:
             pb.changeDynamics(
                 world.arm, j, lateralFriction=friction, spinningFriction=0.01, physicsClientId=world.client
@@ -194,18 +205,22 @@ class TwinGripper:
         # (PyBullet's maxJointVelocity would limit every joint of the arm, not just the fingers).
         step = FINGER_SPEED_M_S * DT
         self._command = np.clip(self._target, self._command - step, self._command + step)
+        commands = [float(c) for c in self._command]
         if self._closing:
             q, dq = self.finger_positions(), self.finger_velocities()
             for k in range(2):
-                if abs(dq[k]) < STALL_SPEED_M_S and self._command[k] - q[k] > FINGER_STALL_GAP_M:
-                    self._on_object[k] = True
+                stalled = abs(dq[k]) < STALL_SPEED_M_S and self._command[k] - q[k] > FINGER_SQUEEZE_LEAD_M
+                if self._stalled_at[k] is None and stalled:
+                    self._stalled_at[k] = float(q[k])
+                if self._stalled_at[k] is not None:
+                    commands[k] = self._stalled_at[k] + FINGER_SQUEEZE_LEAD_M
                 if q[k] - FINGER_RATCHET_SLACK_M > self._ratchet[k] + 1e-5:
                     self._set_ratchet(k, float(q[k]) - FINGER_RATCHET_SLACK_M)
         pb.setJointMotorControlArray(
             self.world.arm,
             self.joints,
             pb.POSITION_CONTROL,
-            targetPositions=[float(c) for c in self._command],
+            targetPositions=commands,
             forces=[self._force] * 2,
             positionGains=[0.3] * 2,
             targetVelocities=[0.0] * 2,
@@ -234,7 +249,7 @@ class TwinGripper:
         # by when Release had already seen still fingers and the arm was retreating.
         self._command = np.clip(self.finger_positions(), 0.0, FINGER_CLOSED_M)
         self._target, self._force, self._closing = target, force, closing
-        self._on_object = [False, False]
+        self._stalled_at = [None, None]
         if not closing:  # the motor turns the gear back: the finger may open again
             for k in range(2):
                 self._set_ratchet(k, 0.0)
@@ -253,15 +268,20 @@ class TwinGripper:
         overcomes the contact it was pressed into)."""
         if np.any(np.abs(self.finger_velocities()) > 1e-3):
             return True
-        return any(not self._on_object[k] and abs(self._command[k] - self._target) > 1e-6 for k in range(2))
+        return any(self._stalled_at[k] is None and abs(self._command[k] - self._target) > 1e-6 for k in range(2))
 
     @property
     def commanded_shut(self) -> bool:
         return self._closing
 
     def is_holding(self) -> bool:
-        """Closed on something: commanded shut, yet the fingers stopped at least 4 mm short of closed."""
-        return bool(self._closing and float(np.sum(self.finger_positions())) < 2 * FINGER_CLOSED_M - 0.004)
+        """Closed on something: commanded shut, the fingers at least 4 mm short of closed, and those that
+        stalled on it not run on past where they stalled by FINGER_SLIP_FRACTION of the lead, on average."""
+        q = self.finger_positions()
+        if not (self._closing and float(np.sum(q)) < 2 * FINGER_CLOSED_M - 0.004):
+            return False
+        ran_on = [q[k] - at for k, at in enumerate(self._stalled_at) if at is not None]
+        return not ran_on or float(np.mean(ran_on)) < FINGER_SLIP_FRACTION * FINGER_SQUEEZE_LEAD_M
 
 
 class TwinCamera:
