@@ -27,17 +27,7 @@ EE_LINK = "j2n6s200_end_effector"
 FINGER_CLOSED_M = 0.0425
 FINGER_SPEED_M_S = 0.05
 STALL_SPEED_M_S = 1e-3  # a closing finger slower than this has met the object
-# ... when its motor is told to be at least this much further in; the motor's command is then held this
-# far inside the object (the squeeze lead the Kinova driver keeps past the stall, KinovaGen2Gripper).
-FINGER_SQUEEZE_LEAD_M = 0.003
-# Fingers that run on past where they stalled by more than this fraction of the lead (on average) have
-# lost what they held (as the driver's `slip_fraction`).
-FINGER_SLIP_FRACTION = 0.5
-# The worm gear's ratchet: while the hand closes, each finger's lower (open-side) joint limit follows it
-# inward this far behind, held by up to FINGER_GEAR_HOLD_N (the gear, not the motor, resists an object
-# pushing the finger open).
-FINGER_RATCHET_SLACK_M = 0.0002
-FINGER_GEAR_HOLD_N = 500.0
+FINGER_LATCH_SQUEEZE_M = 0.003  # a stalled finger's frozen command lies this far inside the object
 # Opening is not force-limited: the fingers open with their motors' full effort (the URDF's finger
 # effort limit). Opened with only a grasp's 20 N, a finger on a held can stayed shut: PyBullet resolves
 # some cylinder-against-box contacts with the normal the wrong way round, the contact then pushes the
@@ -163,23 +153,11 @@ class TwinGripper:
     """Two prismatic fingers closing with a force limit; 'holding' = stalled short of closed.
 
     The KG-2's fingers are driven through worm gears, which the object cannot back-drive: a finger
-    moves in under its motor's force limit, and nothing pushes it back out. The twin models the gear
-    as a ratchet: while the hand closes, each finger's open-side joint limit follows it inward
-    (FINGER_RATCHET_SLACK_M behind) and holds with the gear's force. The motor does what the Kinova
-    driver does: it closes until the finger stalls on the object, then its command is held the squeeze
-    lead (FINGER_SQUEEZE_LEAD_M) inside the object, so the finger squeezes with the grip's force without
-    chasing an object that squirts away. If the object slips out, the fingers run on towards their
-    commands and `is_holding` reads False once they have gone half the lead past where they stalled, as
-    the driver's `is_holding` does.
-
-    Without the gear both fingers push with the same saturated force and a held object floats sideways
-    between them under the arm's accelerations. Until the twenty-ninth session there was no ratchet: the
-    motor's 20 N alone held a stalled finger, carried objects shoved one finger up to 6 mm open, and in
-    9 of the 200 benchmark piles a held object slipped out on the way to the tray; and `is_holding` only
-    asked whether the fingers were short of closed, so a hand whose object had been squeezed out of the
-    pads during the grip (pile 3,300,113: a can, both fingers running 3 mm on and losing contact) went on
-    to the tray empty, reading 'holding'. A first ratchet drove the motors on to fully closed after the
-    stall instead of holding the lead: 84.5 % of those piles cleared against 89.5 %.
+    that has stalled on the object stays where it stalled. The twin models that with a latch: once a
+    finger stops short of its command, its command freezes a few millimetres inside the object, so it
+    keeps squeezing with its force limit but no longer follows the object outwards. Without the latch
+    both fingers push with the same saturated force and the held object floats sideways between them
+    under the arm's accelerations until one finger reaches its open stop and the object slips out.
     """
 
     pre_shape_exact = True  # prismatic fingers driven to exactly the commanded gap
@@ -192,8 +170,7 @@ class TwinGripper:
         self._closing = False
         self._command = np.zeros(2)  # per finger: where its motor is told to be now
         self._force = FINGER_OPEN_FORCE_N
-        self._ratchet = [0.0, 0.0]  # per finger: the open-side limit the gear holds it at (0 = open stop)
-        self._stalled_at: list[float | None] = [None, None]  # per finger: where it met the object, this close
+        self._latched: list[float | None] = [None, None]  # per finger: the frozen command
         for j in self.joints:
             pb.changeDynamics(
                 world.arm, j, lateralFriction=friction, spinningFriction=0.01, physicsClientId=world.client
@@ -209,13 +186,11 @@ class TwinGripper:
         if self._closing:
             q, dq = self.finger_positions(), self.finger_velocities()
             for k in range(2):
-                stalled = abs(dq[k]) < STALL_SPEED_M_S and self._command[k] - q[k] > FINGER_SQUEEZE_LEAD_M
-                if self._stalled_at[k] is None and stalled:
-                    self._stalled_at[k] = float(q[k])
-                if self._stalled_at[k] is not None:
-                    commands[k] = self._stalled_at[k] + FINGER_SQUEEZE_LEAD_M
-                if q[k] - FINGER_RATCHET_SLACK_M > self._ratchet[k] + 1e-5:
-                    self._set_ratchet(k, float(q[k]) - FINGER_RATCHET_SLACK_M)
+                stalled = abs(dq[k]) < STALL_SPEED_M_S and self._command[k] - q[k] > FINGER_LATCH_SQUEEZE_M
+                if self._latched[k] is None and stalled:
+                    self._latched[k] = float(q[k]) + FINGER_LATCH_SQUEEZE_M
+                if self._latched[k] is not None:
+                    commands[k] = self._latched[k]
         pb.setJointMotorControlArray(
             self.world.arm,
             self.joints,
@@ -225,13 +200,6 @@ class TwinGripper:
             positionGains=[0.3] * 2,
             targetVelocities=[0.0] * 2,
             physicsClientId=self.world.client,
-        )
-
-    def _set_ratchet(self, k: int, lower: float) -> None:
-        self._ratchet[k] = lower
-        pb.changeDynamics(
-            self.world.arm, self.joints[k], jointLowerLimit=lower, jointUpperLimit=FINGER_CLOSED_M,
-            jointLimitForce=FINGER_GEAR_HOLD_N, physicsClientId=self.world.client,
         )
 
     def open(self, width_m: float | None = None) -> None:
@@ -249,10 +217,7 @@ class TwinGripper:
         # by when Release had already seen still fingers and the arm was retreating.
         self._command = np.clip(self.finger_positions(), 0.0, FINGER_CLOSED_M)
         self._target, self._force, self._closing = target, force, closing
-        self._stalled_at = [None, None]
-        if not closing:  # the motor turns the gear back: the finger may open again
-            for k in range(2):
-                self._set_ratchet(k, 0.0)
+        self._latched = [None, None]
 
     def finger_positions(self) -> np.ndarray:
         states = pb.getJointStates(self.world.arm, self.joints, physicsClientId=self.world.client)
@@ -264,24 +229,19 @@ class TwinGripper:
 
     def is_moving(self) -> bool:
         """A finger moves, or is still on its way: its ramp has not reached the target and it has not
-        stalled on the object (a finger can stand still for a moment after a command, before its motor
+        latched on an object (a finger can stand still for a moment after a command, before its motor
         overcomes the contact it was pressed into)."""
         if np.any(np.abs(self.finger_velocities()) > 1e-3):
             return True
-        return any(self._stalled_at[k] is None and abs(self._command[k] - self._target) > 1e-6 for k in range(2))
+        return any(self._latched[k] is None and abs(self._command[k] - self._target) > 1e-6 for k in range(2))
 
     @property
     def commanded_shut(self) -> bool:
         return self._closing
 
     def is_holding(self) -> bool:
-        """Closed on something: commanded shut, the fingers at least 4 mm short of closed, and those that
-        stalled on it not run on past where they stalled by FINGER_SLIP_FRACTION of the lead, on average."""
-        q = self.finger_positions()
-        if not (self._closing and float(np.sum(q)) < 2 * FINGER_CLOSED_M - 0.004):
-            return False
-        ran_on = [q[k] - at for k, at in enumerate(self._stalled_at) if at is not None]
-        return not ran_on or float(np.mean(ran_on)) < FINGER_SLIP_FRACTION * FINGER_SQUEEZE_LEAD_M
+        """Closed on something: commanded shut, yet the fingers stopped at least 4 mm short of closed."""
+        return bool(self._closing and float(np.sum(self.finger_positions())) < 2 * FINGER_CLOSED_M - 0.004)
 
 
 class TwinCamera:

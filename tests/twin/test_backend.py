@@ -1,7 +1,6 @@
 """The twin backend: position-controlled tracking, a force-limited friction grasp, RealSense-like frames."""
 
 import numpy as np
-import pybullet as pb
 import pytest
 
 from robot.grasp_pose import top_down_grasp
@@ -9,7 +8,7 @@ from robot.kinematics import OBSERVE_Q, Kinematics
 from robot.limits import load_limits
 from robot.planning import plan_pick, plan_segment
 from robot.types import RGBDFrame
-from twin.backend import FINGER_SQUEEZE_LEAD_M, TwinBackend
+from twin.backend import TwinBackend
 from twin.camera import CameraModel, Lighting
 from twin.objects import ObjectSpec, Shape
 from twin.world import PILE_CENTER, World
@@ -56,21 +55,15 @@ def test_the_arm_tracks_a_trajectory_within_two_degrees(twin):
     np.testing.assert_allclose(backend.arm.joint_state().position, goal, atol=np.radians(0.5))
 
 
-def _box_gripped(world, backend):
-    """A 40 mm box (along x) on the table, the hand lowered round it and closed at 20 N. Returns the box and
-    the plan, for the lift."""
+def test_a_friction_grasp_lifts_a_box_and_the_hand_reports_it(twin):
+    world, backend = twin
     spec = ObjectSpec("box", 0, Shape("box", (0.02, 0.04, 0.025), mass=0.1))
     box = world.add_object(spec, np.array([PILE_CENTER[0], PILE_CENTER[1], 0.025]), np.array([0, 0, 0, 1.0]))
     world.settle(0.5)
-    plan = _hand_lowered_to(backend, top_down_grasp((PILE_CENTER[0], PILE_CENTER[1], 0.03), 0.0))  # closes along x
+    # close along x: 40 mm section
+    plan = _hand_lowered_to(backend, top_down_grasp((PILE_CENTER[0], PILE_CENTER[1], 0.03), 0.0))
     backend.gripper.close(20.0)
     backend.clock.advance(1.2)
-    return box, plan
-
-
-def test_a_friction_grasp_lifts_a_box_and_the_hand_reports_it(twin):
-    world, backend = twin
-    box, plan = _box_gripped(world, backend)
     fingers = backend.gripper.finger_positions()
     assert backend.gripper.is_holding()
     assert 0.085 - fingers.sum() == pytest.approx(0.04, abs=0.004)  # the fingers stopped on the 40 mm box
@@ -147,47 +140,6 @@ def test_a_held_box_stays_between_the_fingers_through_the_transfer(twin):
     assert world.in_tray(can.body), "the released can fell into the tray"
 
 
-def _grip_box_in_the_air(world, backend):
-    """A 40 mm box gripped at 20 N and lifted clear of the table. Returns the box."""
-    box, plan = _box_gripped(world, backend)
-    _follow(backend, plan["lift"].trajectory)
-    assert backend.gripper.is_holding() and world.pose(box.body)[0][2] > 0.12
-    return box
-
-
-def test_a_held_object_cannot_push_a_finger_open(twin):
-    """The worm gear holds a finger where it closed on the object: a sideways shove of 5 N on the held 0.1 kg box
-    (some 25 times what the carry's accelerations ask of the grip) opens neither finger by more than a millimetre.
-    Without the gear the 20 N motors squeeze from both sides, and the shove walks the box and both fingers 4.5 mm
-    sideways. (PyBullet's joint limit is soft: 10 N opens a finger about 2 mm.)"""
-    world, backend = twin
-    box = _grip_box_in_the_air(world, backend)
-    before = backend.gripper.finger_positions().copy()
-    axis = np.array([1.0, 0.0, 0.0])  # the grasp closes along x
-    for _ in range(48):  # 0.2 s
-        pb.applyExternalForce(box.body, -1, (5.0 * axis).tolist(), world.pose(box.body)[0].tolist(),
-                              pb.WORLD_FRAME, physicsClientId=world.client)
-        backend.clock.advance(1 / 240)
-    opened = before - backend.gripper.finger_positions()
-    assert opened.max() < 0.001, f"a finger was pushed {opened.max() * 1000:.1f} mm open"
-    assert backend.gripper.is_holding()
-
-
-def test_an_object_that_leaves_the_hand_lets_the_fingers_run_on_and_the_hand_says_so(twin):
-    """Nothing pins a finger once the object is gone: each motor, held the squeeze lead inside where its finger
-    stalled (as the Kinova driver holds it), runs the finger on by that lead and no further, and is_holding reads
-    False, so VerifyHeld and StillHeld (trees/pick.xml) see an object squeezed out of the pads or lost on the way
-    to the drop zone."""
-    world, backend = twin
-    box = _grip_box_in_the_air(world, backend)
-    before = backend.gripper.finger_positions().copy()
-    pb.resetBasePositionAndOrientation(box.body, [0.3, -0.9, 0.03], [0, 0, 0, 1], physicsClientId=world.client)
-    backend.clock.advance(1.5)
-    assert not backend.gripper.is_holding()
-    ran_on = backend.gripper.finger_positions() - before
-    np.testing.assert_allclose(ran_on, FINGER_SQUEEZE_LEAD_M, atol=0.0005)  # on by the lead, no further
-
-
 def _close_on_offset_box(world, backend, forces: list[float]) -> float:
     """A 40 mm box on the table, the hand lowered round it 12 mm off its middle along the closing axis,
     then closed at each force in turn: how far (m) the box was pushed across the table."""
@@ -213,7 +165,6 @@ def test_a_grip_off_centre_pushes_the_box_by_the_offset(twin):
 
 def test_a_light_touch_before_the_grip_leaves_the_box_where_it_was(twin):
     """Closed at 0.3 N first, the finger that arrives first stalls on the box instead of pushing it (the
-    box's friction on the table is more than that), and its gear holds it there; the second grip squeezes from both
-    sides."""
+    box's friction on the table is more than that), and latches; the second grip squeezes from both sides."""
     world, backend = twin
     assert _close_on_offset_box(world, backend, [0.3, 20.0]) < 0.002
