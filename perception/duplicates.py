@@ -19,6 +19,11 @@ import numpy as np
 from perception.metrics.relationship import iou_matrix
 from perception.types import StackGraph
 
+# Two detections whose boxes overlap by more than this IoU are taken for one object where a node has to tell a
+# copy from a neighbour (SelectGrasp's duplicate_iou, the set-back object's copies in SelectTarget); an object
+# lying on another, its box inside the other's, overlaps it less.
+SAME_OBJECT_IOU = 0.7
+
 
 def merge_duplicates(graph: StackGraph, iou: float) -> StackGraph:
     """Detections whose boxes overlap by IoU > iou (any labels) become one, the best-scoring copy's box and

@@ -11,6 +11,7 @@ from executive.bt import InoutPort, InputPort, Node, OutputPort
 from executive.grasp_geometry import MAX_LEAN_DEG, MAX_SHIFT_M, MAX_SQUARE_DEG, grasp_pose_from_rect
 from executive.nodes.attempts import remember, tried_on
 from executive.nodes.verify import box_iou
+from perception.duplicates import SAME_OBJECT_IOU
 from perception.reasoning import GRASP_RANKS, select_grasp
 from perception.types import GraspRect, StackGraph
 from robot.gripper_geometry import KG2
@@ -42,7 +43,7 @@ class SelectGrasp(Node):
         InputPort(
             "duplicate_iou",
             float,
-            default=0.7,
+            default=SAME_OBJECT_IOU,
             description="exclusive only: detections whose box overlaps the target's by more IoU are the same object",
         ),
         OutputPort("grasp", GraspRect, description="the chosen rectangle"),
@@ -52,7 +53,7 @@ class SelectGrasp(Node):
     @classmethod
     def check_ports(cls, values: dict, children: int) -> list[str]:
         problems = []
-        iou = values.get("duplicate_iou", 0.7)
+        iou = values.get("duplicate_iou", SAME_OBJECT_IOU)
         if isinstance(iou, float) and not 0.0 < iou <= 1.0:
             problems.append(f"port 'duplicate_iou': expected a value in (0, 1], got {iou}")
         rank = values.get("rank", "centre")

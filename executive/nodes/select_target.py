@@ -8,6 +8,7 @@ from py_trees.common import Status
 from executive.bt import InoutPort, InputPort, Node, OutputPort
 from executive.nodes.attempts import remember, tried_on
 from executive.nodes.verify import SET_BACK_PORT, box_iou, set_back_entries
+from perception.duplicates import SAME_OBJECT_IOU
 from perception.reasoning import select_secure_target
 from perception.types import StackGraph
 from robot.types import RGBDFrame
@@ -154,11 +155,6 @@ class SelectTarget(_SelectBase):
             "reasons": reasons,
         }
         return self._finish(frame, graph, target, decision)
-
-
-# A detection overlapping the set-back object's by more than this IoU is another detection of that object, as
-# SelectGrasp's duplicate_iou takes it; one overlapping less is another object (one lying on it, its box inside).
-SAME_OBJECT_IOU = 0.7
 
 
 def set_back_detections(graph: StackGraph, set_back, iou: float = 0.5) -> list[int]:

@@ -266,13 +266,14 @@ static int approach(float *v, float target, float step) {
     return 0;
 }
 
-/* Moves the fingers towards their targets; the obstacle stops them closing. Returns 1 when done. */
+/* Where finger i comes to rest: its goal, or the obstacle it stalls against. */
+static float finger_stop(int i) { return finger_goal[i] > finger_obstacle ? finger_obstacle : finger_goal[i]; }
+
+/* Moves the fingers towards their goals; the obstacle stops them closing. Returns 1 when done (stalled = done). */
 static int track_finger_goals(void) {
     int done = 1;
-    for (int i = 0; i < 3; i++) {
-        float stop = finger_goal[i] > finger_obstacle ? finger_obstacle : finger_goal[i]; /* stalled = done */
-        if (!approach(&fingers[i], stop, finger_speed * (float)DT)) done = 0;
-    }
+    for (int i = 0; i < 3; i++)
+        if (!approach(&fingers[i], finger_stop(i), finger_speed * (float)DT)) done = 0;
     return done;
 }
 
@@ -283,10 +284,8 @@ static int move_fingers(const FingersPosition *target) {
 
 /* 1 when every finger stands at its goal or against the obstacle: nothing for the hand's loop to do. */
 static int fingers_settled(void) {
-    for (int i = 0; i < 3; i++) {
-        float stop = finger_goal[i] > finger_obstacle ? finger_obstacle : finger_goal[i];
-        if (fingers[i] != stop) return 0;
-    }
+    for (int i = 0; i < 3; i++)
+        if (fingers[i] != finger_stop(i)) return 0;
     return 1;
 }
 
