@@ -29,7 +29,19 @@ point by point along the same camera rays, in the base frame:
 - `gripped` (after the grip, before the test lift) against `lifted` (at the test lift): whatever else
   rose by min_rise … max_rise between them rose with the object. Comparing with `gripped` rather than
   `before` leaves out what the approach and the grip moved: that happened already, lifting did not do it;
-- the largest 4-connected patch of such pixels decides: min_pixels or more means something rose.
+- the largest 4-connected patch of such pixels decides: min_pixels or more means something rose;
+- what sank between them by min_rise … max_rise, and is still above the table after it (SUNK_FLOOR_M), is
+  measured the same way: a neighbour that leans on the target's side sinks and tips as its support rises out
+  from under it. In the twenty-ninth session's learned benchmark two such neighbours (piles 3,300,016 and
+  3,300,186) sank by 7–9 mm over 500–1,000 pixels at the test lift and fell during the lift that followed,
+  while nothing rose. Pixels that sink to the table are left out: there the table comes into view where the
+  target stood (a duck's head beyond its top face's footprint), which in the same benchmark's traced test
+  lifts made patches of up to 390 pixels. A surface behind the target (or a lower part of the target's own
+  body) coming into view as the target's silhouette moves up the image can also read as sunk, but by the
+  height between the two surfaces: in that benchmark such patches sank 14–20 mm in the median, the two
+  leaners 7–9 mm. So a patch counts only when its median sink is at most SUNK_MAX_MEDIAN_M (a neighbour
+  that loses the support of a target rising 12 mm sinks less than that), and the caller takes a larger
+  patch for "sank" than for "rose" (VerifyLiftedAlone's min_sunk_pixels).
 
 All frames must come from the same camera pose: a camera that moved between them would make the whole
 pile seem to move.
@@ -64,20 +76,32 @@ ABOVE_FACE_M = 0.01
 # The hand's silhouette in `gripped` is swept this far along the test lift's way (m, the longest test lift)
 # and grown by this many pixels, to cover where the hand is in `lifted`.
 SILHOUETTE_MARGIN_PX = 3
+# A point lower than this above the table (base z = 0) after sinking is the table coming into view, not a neighbour.
+SUNK_FLOOR_M = 0.008
+# A patch whose median sink is larger than this is a surface behind coming into view, not a neighbour sinking
+# with its support: every tree's test lift is 12 mm, and what leans on the target sinks less than it rises.
+SUNK_MAX_MEDIAN_M = 0.012
 
 
 @dataclass(frozen=True)
 class LiftCheck:
     """What the two frames show: the largest patch of pixels outside the hand and the target that rose by
-    min_rise … max_rise, its size, centre (u, v) and highest rise (m); and the pixels compared."""
+    min_rise … max_rise, its size, centre (u, v) and highest rise (m); the same for the largest patch that
+    sank (staying above the table), with its deepest sink (m); and the pixels compared."""
 
     patch_pixels: int
     patch_center_uv: tuple[int, int] | None
     patch_rise_m: float
     compared_pixels: int
+    sunk_pixels: int = 0
+    sunk_center_uv: tuple[int, int] | None = None
+    sunk_m: float = 0.0
 
     def raised(self, min_pixels: int) -> bool:
         return self.patch_pixels >= min_pixels
+
+    def sank(self, min_pixels: int) -> bool:
+        return self.sunk_pixels >= min_pixels
 
 
 def hand_mask(points_base: np.ndarray, T_base_ee: np.ndarray, geometry: GripperGeometry = KG2) -> np.ndarray:
@@ -196,14 +220,29 @@ def check_lift(
 
     rise = p2[..., 2] - p1[..., 2]
     rose = compared & (rise >= min_rise) & (rise <= max_rise)
-    count, labels, stats, centroids = cv2.connectedComponentsWithStats(rose.astype(np.uint8), connectivity=4)
-    if count <= 1:
-        return LiftCheck(0, None, 0.0, int(compared.sum()))
-    biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    cu, cv = centroids[biggest]
+    sunk = compared & (-rise >= min_rise) & (-rise <= max_rise) & (p2[..., 2] >= SUNK_FLOOR_M)
+    rose_px, rose_uv, rose_m = _largest_patch(rose, rise)
+    sunk_px, sunk_uv, sunk_m = _largest_patch(sunk, -rise, max_median=SUNK_MAX_MEDIAN_M)
     return LiftCheck(
-        patch_pixels=int(stats[biggest, cv2.CC_STAT_AREA]),
-        patch_center_uv=(int(round(cu)), int(round(cv))),
-        patch_rise_m=float(rise[labels == biggest].max()),
-        compared_pixels=int(compared.sum()),
+        patch_pixels=rose_px, patch_center_uv=rose_uv, patch_rise_m=rose_m, compared_pixels=int(compared.sum()),
+        sunk_pixels=sunk_px, sunk_center_uv=sunk_uv, sunk_m=sunk_m,
     )
+
+
+def _largest_patch(
+    mask: np.ndarray, amount: np.ndarray, max_median: float = np.inf
+) -> tuple[int, tuple[int, int] | None, float]:
+    """The largest 4-connected patch of the mask whose median amount is at most max_median: its size, centre
+    (u, v) and the largest amount in it."""
+    count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=4)
+    sizes = stats[1:, cv2.CC_STAT_AREA].astype(float)
+    if np.isfinite(max_median):
+        for k in np.flatnonzero(sizes >= 20):  # smaller specks are no patch anyway, and many
+            if np.median(amount[labels == k + 1]) > max_median:
+                sizes[k] = 0
+    if count <= 1 or sizes.max() == 0:
+        return 0, None, 0.0
+    biggest = 1 + int(np.argmax(sizes))
+    cu, cv = centroids[biggest]
+    size, peak = int(stats[biggest, cv2.CC_STAT_AREA]), float(amount[labels == biggest].max())
+    return size, (int(round(cu)), int(round(cv))), peak

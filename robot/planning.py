@@ -17,7 +17,9 @@ by robot.validation.
                grasp draws the object out the way the hand came in, and where the arm cannot reach that
                far along a tilted approach, out as far as the pre-grasp or, failing that, a shorter way
                (down to none) and then straight up; see _lift)
-  transfer     joint move to the drop (release) pose                          → executive OPENS the gripper
+  transfer     joint move to the drop (release) pose                          → executive OPENS the gripper;
+               with carry_z, the lift rises at least to carry_z and the joint move goes to straight above
+               the drop at the lift's height, then straight down (see plan_pick)
   retreat      straight up by retreat_height; with shake_off > 0, first a turn of the open hand about its
                approach (the wrist roll, joint 6) by that angle, so an object that hangs on a finger after
                the release falls into the tray instead of being carried back over the table
@@ -391,6 +393,19 @@ def _to_pregrasp(kin: Kinematics, q_current: np.ndarray, pregrasp: Pose, limits:
     return concatenate([plan_segment(q_current, q_above, limits, "to_pregrasp"), down], "to_pregrasp"), q_pre
 
 
+def _transfer(kin: Kinematics, q_lift: np.ndarray, drop_pose: Pose, limits: Limits, level: bool,
+              cartesian_steps: int) -> tuple[Trajectory, np.ndarray]:
+    """The joint move to the drop; with `level`, where the lift ends higher than the drop, to straight above the
+    drop at the lift's height first, then straight down to it."""
+    rise = float(kin.fk(q_lift)[2, 3]) - float(drop_pose.position[2]) if level else 0.0
+    if rise <= 0:
+        q_drop = _ik_or_raise(kin, drop_pose, q_lift, "transfer", "drop")
+        return plan_segment(q_lift, q_drop, limits, "transfer"), q_drop
+    q_above = _ik_or_raise(kin, offset_vertical(drop_pose, rise), q_lift, "transfer", "above the drop")
+    down, q_drop = plan_cartesian(kin, q_above, drop_pose, limits, "transfer", cartesian_steps)
+    return concatenate([plan_segment(q_lift, q_above, limits, "transfer"), down], "transfer"), q_drop
+
+
 def _ik_or_raise(kin: Kinematics, pose: Pose, q_seed: np.ndarray, segment: str, waypoint: str) -> np.ndarray:
     res = kin.ik(pose.matrix(), q_seed)
     if not res.ok:
@@ -414,6 +429,7 @@ def plan_pick(
     shake_off_rad: float = 0.0,
     opening_m: float | None = None,
     transit_z: float | None = None,
+    carry_z: float | None = None,
 ) -> PickPlan:
     """Plan to_pregrasp, approach, lift, transfer, retreat (see the module docstring); every segment
     validated against the end of the one before. With probe_height > 0 the lift's first probe_height is a
@@ -427,6 +443,12 @@ def plan_pick(
     given. The retreat starts from the fully opened hand.
     transit_z: the height the pads' lowest corner keeps until the hand is above the pre-grasp (see
     `_to_pregrasp`); None: a plain joint move.
+    carry_z: the height (base frame, the table at 0) the carried object's lowest point must keep over the pile.
+    The object's bottom was at or above the table, so a lift of at least carry_z raises it above carry_z; the
+    transfer then keeps the lift's height to straight above the drop and comes straight down to it. Why: the
+    plain joint move to the drop sags 2–3 cm in its first 30 cm, and a 15 cm lift carried a can into a tall
+    neighbour on piles 3,300,054 and 3,300,128 (twenty-ninth and thirtieth sessions). None: the plain lift and
+    transfer.
     Raises PlanError naming the segment and waypoint at fault."""
     q_current = np.asarray(q_current, dtype=float)
     if symmetric:
@@ -451,14 +473,15 @@ def plan_pick(
         branches.append(_checked("set_down", traj, q_lift_start, limits, kin, gripper_after="open",
                                  pad_gap_m=opening_m))
 
+    if carry_z is not None:
+        lift_height = max(lift_height, carry_z)
     traj, q_lift = _lift(kin, q_lift_start, grasp_pose, limits, lift_height, pregrasp_height, cartesian_steps)
     segments.append(_checked("lift", traj, q_lift_start, limits, kin, pad_gap_m=opening_m))
 
     if symmetric:
         drop_pose = prefer_symmetric(drop_pose, q_lift, kin)
-    q_drop = _ik_or_raise(kin, drop_pose, q_lift, "transfer", "drop")
-    segments.append(_checked("transfer", plan_segment(q_lift, q_drop, limits, "transfer"), q_lift, limits, kin,
-                             gripper_after="open", pad_gap_m=opening_m))
+    traj, q_drop = _transfer(kin, q_lift, drop_pose, limits, carry_z is not None, cartesian_steps)
+    segments.append(_checked("transfer", traj, q_lift, limits, kin, gripper_after="open", pad_gap_m=opening_m))
 
     segments.append(_checked("retreat", _retreat(kin, q_drop, drop_pose, limits, retreat_height, shake_off_rad,
                                                  cartesian_steps), q_drop, limits, kin))

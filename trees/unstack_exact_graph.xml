@@ -58,7 +58,7 @@
             <Sequence>
               <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true" tried="{tried_grasps_plain}"/>
               <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" lean="40" square="20"/>
-              <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" plan="{plan}"/>
+              <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" carry_clearance="0.03" plan="{plan}"/>
             </Sequence>
           </RetryUntilSuccessful>
         </Sequence>
@@ -70,7 +70,7 @@
             <Sequence>
               <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
               <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" square="20"/>
-              <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" plan="{plan}"/>
+              <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" carry_clearance="0.03" plan="{plan}"/>
             </Sequence>
           </RetryUntilSuccessful>
         </Sequence>
@@ -82,7 +82,7 @@
             <Sequence>
               <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true" tried="{tried_grasps_shifted}"/>
               <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" shifts="0.01;0.02" square="20"/>
-              <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" plan="{plan}"/>
+              <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" carry_clearance="0.03" plan="{plan}"/>
             </Sequence>
           </RetryUntilSuccessful>
         </Sequence>
@@ -164,6 +164,7 @@
       <input_port name="shake_off" type="float" default="0.0">after the release, turn the open hand by this many degrees about its approach (the wrist roll) before the retreat, so an object hanging on a finger falls into the tray; 0: straight up</input_port>
       <input_port name="frame" type="RGBDFrame" default="{frame}">the frame the grasp comes from: its depth image gives the height the hand keeps on its way to the pre-grasp (optional)</input_port>
       <input_port name="transit_clearance" type="float" default="0.03">the pads stay this far above the highest point the depth image shows within 15 cm of the grasp until the hand is straight above the pre-grasp, then come straight down to it (m); 0: a plain joint move to the pre-grasp</input_port>
+      <input_port name="carry_clearance" type="float" default="0.0">the lift rises at least this far above the highest point the depth image shows within 30 cm of the grasp (so the carried object, which stood at or above the table, clears the pile by as much), and the transfer keeps the lift's height until straight above the drop (m); 0: the plain lift and joint move to the drop</input_port>
       <output_port name="plan" type="PickPlan">the validated segments</output_port>
       <description>Plan the pick-and-place from the arm's current state: to_pregrasp, approach, lift (test_lift first, and the branch set_down, when probe_height &gt; 0), transfer to the drop zone, retreat (first turning the open hand by shake_off about its approach, when shake_off &gt; 0), and back to the observe pose (to_observe); each a validated Ruckig trajectory.</description>
     </Action>
@@ -237,8 +238,9 @@
       <input_port name="max_rise" type="float" default="0.04">higher than this is the arm in front (m)</input_port>
       <input_port name="min_pixels" type="int" default="60">a patch of this many risen pixels is something lifted</input_port>
       <input_port name="margin_px" type="int" default="20">the target's box grown by this many pixels</input_port>
+      <input_port name="min_sunk_pixels" type="int" default="300">a patch of this many pixels that sank by min_rise to max_rise, staying above the table, is a neighbour leaning on the target (0: not checked)</input_port>
       <inout_port name="set_back" type="any" default="{set_back}">objects set back down after a test lift raised a neighbour: each {box, riser_uv}, the object's box and the centre of the patch that rose (None when unknown); cleared once a target has left the pile</inout_port>
-      <description>The test lift's check (executive/lift_check.py): compare the frame after the grip with the one at the test lift (PlanPick's test_lift) along the same camera rays, leaving out the arm (found against the round's frame), the hand, and the target: its top face, level or leaning (grown by margin_px), and whatever lies within 1 cm of that face seen from above (its detection box, grown by margin_px, only where no face is found: a box also holds what lies beside and under the target); what stands more than 1 cm above the face is compared even there and inside the hand's box, where the hand is not in front of it (something lying on the target, between the fingers). SUCCESS when no patch of min_pixels pixels rose by min_rise to max_rise: nothing rests or leans on the object, and the pads pinched nothing under it. Otherwise FAILURE, and the target's box is added to set_back, so that SelectTarget and SelectTopmost leave it until something else has been removed; when the patch that rose lies outside the target's box, its centre goes with it, and SelectTarget takes the detection under that centre to rest on it. Needs a camera fixed in the base frame; the arm must be at the test lift.</description>
+      <description>The test lift's check (executive/lift_check.py): compare the frame after the grip with the one at the test lift (PlanPick's test_lift) along the same camera rays, leaving out the arm (found against the round's frame), the hand, and the target: its top face, level or leaning (grown by margin_px), and whatever lies within 1 cm of that face seen from above (its detection box, grown by margin_px, only where no face is found: a box also holds what lies beside and under the target); what stands more than 1 cm above the face is compared even there and inside the hand's box, where the hand is not in front of it (something lying on the target, between the fingers). SUCCESS when no patch of min_pixels pixels rose by min_rise to max_rise: nothing rests or leans on the object, and the pads pinched nothing under it; and no patch of min_sunk_pixels pixels sank by as much, staying above the table (a neighbour leaning on the target's side, losing its support). Otherwise FAILURE, and the target's box is added to set_back, so that SelectTarget and SelectTopmost leave it until something else has been removed; when the patch that rose (or sank) lies outside the target's box, its centre goes with it, and SelectTarget takes the detection under that centre to rest on it. Needs a camera fixed in the base frame; the arm must be at the test lift.</description>
     </Condition>
     <Condition ID="VerifyRemoved">
       <input_port name="before" type="StackGraph">the scene the pick was planned on</input_port>

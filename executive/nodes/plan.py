@@ -23,6 +23,9 @@ from robot.validation import validate
 # The hand's body reaches about 12 cm from the grasp point (the wrist and the palm's corners, with the
 # fingers open); what stands within this of the grasp can be in its way into the pre-grasp.
 TRANSIT_RADIUS_M = 0.15
+# What the carried object passes over on its way out of the pile: the transfer sweeps round the arm's base,
+# across the neighbours of the grasp first.
+CARRY_RADIUS_M = 0.30
 
 
 def _validated(ctx, traj, q_start: np.ndarray, name: str) -> PlannedSegment:
@@ -88,6 +91,11 @@ class PlanPick(Node):
                   description="the pads stay this far above the highest point the depth image shows within "
                               "15 cm of the grasp until the hand is straight above the pre-grasp, then come "
                               "straight down to it (m); 0: a plain joint move to the pre-grasp"),
+        InputPort("carry_clearance", float, default=0.0,
+                  description="the lift rises at least this far above the highest point the depth image shows "
+                              "within 30 cm of the grasp (so the carried object, which stood at or above the "
+                              "table, clears the pile by as much), and the transfer keeps the lift's height "
+                              "until straight above the drop (m); 0: the plain lift and joint move to the drop"),
         OutputPort("plan", PickPlan, description="the validated segments"),
     )
 
@@ -97,6 +105,9 @@ class PlanPick(Node):
         clearance = values.get("transit_clearance", 0.03)
         if isinstance(clearance, float) and not 0.0 <= clearance <= 0.2:
             problems.append(f"port 'transit_clearance': expected metres in [0, 0.2], got {clearance}")
+        carry = values.get("carry_clearance", 0.0)
+        if isinstance(carry, float) and not 0.0 <= carry <= 0.2:
+            problems.append(f"port 'carry_clearance': expected metres in [0, 0.2], got {carry}")
         opening = values.get("opening", KG2.max_opening_m)
         if isinstance(opening, float) and not 0.0 < opening <= KG2.max_opening_m:
             problems.append(f"port 'opening': expected metres in (0, {KG2.max_opening_m}], got {opening}")
@@ -110,22 +121,16 @@ class PlanPick(Node):
 
     def update(self) -> Status:
         ctx = self.context
-        q = ctx.backend.arm.joint_state().position
-        drop = top_down_grasp(ctx.settings.drop_position, 0.0)
+        carry_z, note = self._carry_z(), ""
         try:
-            plan = plan_pick(
-                ctx.kinematics,
-                q,
-                self.get_input("grasp_pose"),
-                drop,
-                ctx.limits,
-                pregrasp_height=self.get_input("pregrasp_height"),
-                lift_height=self.get_input("lift_height"),
-                probe_height=self.get_input("probe_height"),
-                shake_off_rad=float(np.deg2rad(self.get_input("shake_off"))),
-                opening_m=self.get_input("opening"),
-                transit_z=self._transit_z(),
-            )
+            try:
+                plan = self._plan(carry_z)
+            except PlanError as high:
+                # Out of reach at the carry height: the plain lift and transfer, rather than no pick at all.
+                if carry_z is None or high.segment not in ("lift", "transfer"):
+                    raise
+                plan = self._plan(None)
+                note = f"; carried at the plain lift (at the carry height: {high})"
             last = plan.segments[-1].trajectory.positions[-1]
             plan.segments.append(observe_segment(ctx, last, "to_observe"))
         except PlanError as e:
@@ -134,23 +139,47 @@ class PlanPick(Node):
             return Status.FAILURE
         self.set_output("plan", plan)
         ctx.events.emit("planned", plan=plan)
-        self.feedback_message = f"{len(plan.segments)} segments, {plan.duration:.1f} s"
+        self.feedback_message = f"{len(plan.segments)} segments, {plan.duration:.1f} s{note}"
         return Status.SUCCESS
 
+    def _plan(self, carry_z: float | None) -> PickPlan:
+        ctx = self.context
+        return plan_pick(
+            ctx.kinematics,
+            ctx.backend.arm.joint_state().position,
+            self.get_input("grasp_pose"),
+            top_down_grasp(ctx.settings.drop_position, 0.0),
+            ctx.limits,
+            pregrasp_height=self.get_input("pregrasp_height"),
+            lift_height=self.get_input("lift_height"),
+            probe_height=self.get_input("probe_height"),
+            shake_off_rad=float(np.deg2rad(self.get_input("shake_off"))),
+            opening_m=self.get_input("opening"),
+            transit_z=self._transit_z(),
+            carry_z=carry_z,
+        )
+
     def _transit_z(self) -> float | None:
-        clearance = self.get_input("transit_clearance")
+        return self._above_depth("transit_clearance", TRANSIT_RADIUS_M)
+
+    def _carry_z(self) -> float | None:
+        return self._above_depth("carry_clearance", CARRY_RADIUS_M)
+
+    def _above_depth(self, port: str, radius_m: float) -> float | None:
+        clearance = self.get_input(port)
         frame = self.get_input("frame") if self.has_input("frame") else None
         if clearance <= 0 or frame is None:
             return None
-        return transit_height(frame, self.get_input("grasp_pose").position, clearance)
+        return transit_height(frame, self.get_input("grasp_pose").position, clearance, radius_m)
 
 
-def transit_height(frame: RGBDFrame, grasp_xyz, clearance_m: float) -> float | None:
-    """How high the pads travel to the pre-grasp: clearance_m above the highest point (the FLOOR_RANK-th
-    highest, so a few noisy pixels do not count) of the depth image within TRANSIT_RADIUS_M of the grasp,
-    horizontally. None when the image shows nothing there."""
+def transit_height(frame: RGBDFrame, grasp_xyz, clearance_m: float, radius_m: float = TRANSIT_RADIUS_M) -> float | None:
+    """clearance_m above the highest point (the FLOOR_RANK-th highest, so a few noisy pixels do not count) of the
+    depth image within radius_m of the grasp, horizontally: how high the pads travel to the pre-grasp
+    (TRANSIT_RADIUS_M), or the carried object's bottom out of the pile (CARRY_RADIUS_M). None when the image
+    shows nothing there."""
     cloud = points_in_base(frame)
-    near = np.hypot(cloud[:, 0] - grasp_xyz[0], cloud[:, 1] - grasp_xyz[1]) <= TRANSIT_RADIUS_M
+    near = np.hypot(cloud[:, 0] - grasp_xyz[0], cloud[:, 1] - grasp_xyz[1]) <= radius_m
     if near.sum() < FLOOR_RANK:
         return None
     return float(np.sort(cloud[near, 2])[-FLOOR_RANK]) + clearance_m

@@ -62,10 +62,12 @@ class VerifyLiftedAlone(Node):
         "1 cm above the face is compared even there and inside the hand's box, where the hand is not in front of "
         "it (something lying on the target, between the fingers). SUCCESS when no patch "
         "of min_pixels pixels rose by min_rise to max_rise: nothing rests or leans on the object, and the pads "
-        "pinched nothing under it. Otherwise FAILURE, and the target's box is added to set_back, so that "
-        "SelectTarget and SelectTopmost leave it until something else has been removed; when the patch that rose "
-        "lies outside the target's box, its centre goes with it, and SelectTarget takes the detection under that "
-        "centre to rest on it. Needs a camera fixed in the base frame; the arm must be at the test lift."
+        "pinched nothing under it; and no patch of min_sunk_pixels pixels sank by as much, staying above the "
+        "table (a neighbour leaning on the target's side, losing its support). Otherwise FAILURE, and the target's "
+        "box is added to set_back, so that SelectTarget and SelectTopmost leave it until something else has been "
+        "removed; when the patch that rose (or sank) lies outside the target's box, its centre goes with it, and "
+        "SelectTarget takes the detection under that centre to rest on it. Needs a camera fixed in the base frame; "
+        "the arm must be at the test lift."
     )
     PORTS = (
         InputPort("before", RGBDFrame, default="{frame}", description="the round's frame (the arm out of view)"),
@@ -79,6 +81,9 @@ class VerifyLiftedAlone(Node):
         InputPort("max_rise", float, default=0.04, description="higher than this is the arm in front (m)"),
         InputPort("min_pixels", int, default=60, description="a patch of this many risen pixels is something lifted"),
         InputPort("margin_px", int, default=20, description="the target's box grown by this many pixels"),
+        InputPort("min_sunk_pixels", int, default=300,
+                  description="a patch of this many pixels that sank by min_rise to max_rise, staying above the "
+                              "table, is a neighbour leaning on the target (0: not checked)"),
         SET_BACK_PORT,
     )
 
@@ -87,6 +92,9 @@ class VerifyLiftedAlone(Node):
         lo, hi = values.get("min_rise", 0.004), values.get("max_rise", 0.04)
         if isinstance(lo, float) and isinstance(hi, float) and not 0.0 < lo < hi:
             return [f"ports 'min_rise', 'max_rise': expected 0 < min_rise < max_rise (m), got {lo} and {hi}"]
+        sunk = values.get("min_sunk_pixels", 300)
+        if isinstance(sunk, int) and sunk < 0:
+            return [f"port 'min_sunk_pixels': expected a pixel count ≥ 0 (0: not checked), got {sunk}"]
         return []
 
     def update(self) -> Status:
@@ -105,21 +113,31 @@ class VerifyLiftedAlone(Node):
             self.feedback_message = f"cannot check the test lift: {e}"
             ctx.events.emit("verify", check="lifted_alone", ok=False, reason=str(e))
             return Status.FAILURE
-        ok = not result.raised(self.get_input("min_pixels"))
+        min_sunk = self.get_input("min_sunk_pixels")
+        rose, sank = result.raised(self.get_input("min_pixels")), min_sunk > 0 and result.sank(min_sunk)
+        ok = not (rose or sank)
+        label = graph.detections[target].label
         if ok:
-            self.feedback_message = f"nothing rose with it (largest risen patch {result.patch_pixels} px)"
+            self.feedback_message = (f"nothing rose or sank with it (largest risen patch {result.patch_pixels} px, "
+                                     f"sunk {result.sunk_pixels} px)")
         else:
             entries = set_back_entries(self.get_input("set_back") if self.has_input("set_back") else None)
-            riser = riser_outside_box(result.patch_center_uv, box, self.get_input("margin_px"))
+            # What rose rests or leans on the target; what sank leans on it too: either way it goes first.
+            centre = result.patch_center_uv if rose else result.sunk_center_uv
+            riser = riser_outside_box(centre, box, self.get_input("margin_px"))
             self.set_output("set_back", entries + [set_back_entry(box, riser)])
-            self.feedback_message = (
-                f"{result.patch_pixels} px around {result.patch_center_uv} rose up to "
-                f"{result.patch_rise_m * 1000:.0f} mm with target {target} ({graph.detections[target].label}): "
-                "something rests or leans on it; set it back"
-            )
+            if rose:
+                what = (f"{result.patch_pixels} px around {result.patch_center_uv} rose up to "
+                        f"{result.patch_rise_m * 1000:.0f} mm")
+            else:
+                what = (f"{result.sunk_pixels} px around {result.sunk_center_uv} sank up to "
+                        f"{result.sunk_m * 1000:.0f} mm")
+            self.feedback_message = (f"{what} with target {target} ({label}): something rests or leans on it; "
+                                     "set it back")
         ctx.events.emit(
             "verify", check="lifted_alone", ok=ok, patch_pixels=result.patch_pixels,
             patch_center_uv=result.patch_center_uv, patch_rise_m=result.patch_rise_m,
+            sunk_pixels=result.sunk_pixels, sunk_center_uv=result.sunk_center_uv, sunk_m=result.sunk_m,
         )
         return Status.SUCCESS if ok else Status.FAILURE
 

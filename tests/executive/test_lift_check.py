@@ -208,3 +208,32 @@ def test_frames_from_a_moved_camera_or_of_another_size_are_refused():
     small = dataclasses.replace(before, depth_m=before.depth_m[:100, :100])
     with pytest.raises(ValueError, match="differ in size"):
         _check(before, small, before)
+
+
+def test_a_neighbour_that_sinks_as_the_target_rises_is_found_and_the_table_coming_into_view_is_not():
+    # A neighbour leaning on the target's side sinks a little as the target rises out from under it (in the
+    # learned benchmark by 7-9 mm at the test lift, before it fell during the lift). Nothing rises.
+    leaner = (0.08, -0.50, 0.03, 0.03, 0.04)
+    sunk = (*leaner[:4], leaner[4] - 0.008)
+    before = frame_with_boxes([TARGET, leaner])
+    gripped = frame_with_boxes([TARGET, leaner, *FINGERS])
+    face = top_face_mask(before, *_box_center(pixel_box(*TARGET)))
+    fingers_up = [_raised(f) for f in FINGERS]
+    steady = _check(before, gripped, frame_with_boxes([_raised(TARGET), leaner, *fingers_up]), face=face)
+    assert steady.sunk_pixels == 0 and not steady.sank(300)
+    result = _check(before, gripped, frame_with_boxes([_raised(TARGET), sunk, *fingers_up]), face=face)
+    assert not result.raised(60) and result.sank(300)
+    assert result.sunk_m == pytest.approx(0.008, abs=1e-3)
+    u0, v0, u1, v1 = pixel_box(*leaner)
+    u, v = result.sunk_center_uv
+    assert u0 <= u <= u1 and v0 <= v <= v1
+    # A surface that drops by more than the test lift is something behind coming into view, not a neighbour
+    # losing its support.
+    behind = (*leaner[:4], leaner[4] - 0.02)
+    assert _check(before, gripped, frame_with_boxes([_raised(TARGET), behind, *fingers_up]), face=face).sunk_pixels == 0
+    # A low thing that vanishes (the table comes into view where it stood) sank to the table: not counted.
+    low = (0.08, -0.50, 0.03, 0.03, 0.012)
+    before = frame_with_boxes([TARGET, low])
+    gripped = frame_with_boxes([TARGET, low, *FINGERS])
+    gone = _check(before, gripped, frame_with_boxes([_raised(TARGET), *fingers_up]), face=face)
+    assert gone.sunk_pixels == 0

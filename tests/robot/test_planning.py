@@ -257,6 +257,36 @@ def test_with_a_transit_height_the_hand_reaches_the_pregrasp_from_straight_above
     np.testing.assert_allclose(low["to_pregrasp"].trajectory.positions, plain["to_pregrasp"].trajectory.positions)
 
 
+def test_with_a_carry_height_the_object_clears_the_pile_all_the_way_to_above_the_drop(kin, limits):
+    # A can gripped 5 cm up (its bottom on the table), a neighbour standing 20 cm tall within reach of the sweep:
+    # lifted the plain 15 cm, the can's bottom (at the pads' height less the 5 cm it hangs below them) passes
+    # under the neighbour's top, and the joint move to the drop sags lower still.
+    grasp = top_down_grasp([0.05, -0.52, 0.05], 0.3)
+    carry_z = 0.23
+    hang = 0.05  # the can's bottom below the end-effector point
+
+    def lowest_bottom_over_the_pile(plan):
+        """The can's bottom, at the lift's end and along the transfer while the hand is within 30 cm of the grasp."""
+        qs = np.vstack([plan["lift"].trajectory.positions[-1:], plan["transfer"].trajectory.positions])
+        frames = np.array([kin.fk(q) for q in qs])
+        near = np.hypot(frames[:, 0, 3] - 0.05, frames[:, 1, 3] + 0.52) <= 0.30
+        return (frames[near, 2, 3] - hang).min()
+
+    plain = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits)
+    assert lowest_bottom_over_the_pile(plain) < carry_z - 0.05
+    plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, carry_z=carry_z)
+    assert lowest_bottom_over_the_pile(plan) >= carry_z - 0.005
+    lift_end = kin.fk(plan["lift"].trajectory.positions[-1])[:3, 3]
+    np.testing.assert_allclose(lift_end, [0.05, -0.52, 0.05 + carry_z], atol=2e-3)
+    # The transfer ends at the drop pose, straight below where the level part ended, and is validated.
+    drop_end = kin.fk(plan["transfer"].trajectory.positions[-1])
+    np.testing.assert_allclose(drop_end[:3, 3], DROP.position, atol=1e-3)
+    assert plan["transfer"].report.ok and plan["transfer"].gripper_after == "open"
+    # A carry height the plain lift already reaches changes the lift not at all.
+    low = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, carry_z=0.10)
+    np.testing.assert_allclose(low["lift"].trajectory.positions, plain["lift"].trajectory.positions)
+
+
 def test_cartesian_refines_until_straight(kin, limits):
     q_pre = kin.ik(top_down_grasp([0.0, -0.5, 0.14], 0.0).matrix(), OBSERVE_Q).q
     goal = top_down_grasp([0.0, -0.5, 0.04], 0.0)

@@ -287,6 +287,13 @@ def test_compute_grasp_pose_from_rectangle_and_depth():
     assert _tick(node2) == Status.FAILURE and "fingers would land" in node2.feedback_message
 
 
+def _planned(ctx, grasp, frame, **ports):
+    """PlanPick's plan for the grasp pose, planned on `frame` with the given ports (as tree attributes)."""
+    node, bb = _node(PlanPick, {"grasp_pose": "{pose}", "plan": "{plan}", **ports}, ctx, pose=grasp, frame=frame)
+    assert _tick(node) == Status.SUCCESS, node.feedback_message
+    return bb.root.get("plan")
+
+
 def test_plan_pick_brings_the_hand_to_the_pregrasp_above_a_tall_neighbour():
     from robot.grasp_pose import top_down_grasp
     from robot.validation import pad_tip_heights
@@ -298,10 +305,7 @@ def test_plan_pick_brings_the_hand_to_the_pregrasp_above_a_tall_neighbour():
     ctx = context(frame)
     lowest = {}
     for clearance in ("0.03", "0"):
-        node, bb = _node(PlanPick, {"grasp_pose": "{pose}", "plan": "{plan}", "transit_clearance": clearance}, ctx,
-                         pose=grasp, frame=frame)
-        assert _tick(node) == Status.SUCCESS, node.feedback_message
-        positions = bb.root.get("plan")["to_pregrasp"].trajectory.positions
+        positions = _planned(ctx, grasp, frame, transit_clearance=clearance)["to_pregrasp"].trajectory.positions
         frames = np.array([ctx.kinematics.fk(q) for q in positions])
         # the pads' lowest corner while the hand is more than 1 cm off the vertical through the grasp
         away = np.hypot(frames[:, 0, 3] - 0.05, frames[:, 1, 3] + 0.5) > 0.01
@@ -310,6 +314,23 @@ def test_plan_pick_brings_the_hand_to_the_pregrasp_above_a_tall_neighbour():
     # Without a frame on the blackboard the plan is the plain joint move.
     node, bb = _node(PlanPick, {"grasp_pose": "{pose}", "plan": "{plan}"}, ctx, pose=grasp)
     assert _tick(node) == Status.SUCCESS
+
+
+def test_plan_pick_lifts_clear_of_the_tallest_thing_near_the_grasp_before_the_transfer():
+    from robot.grasp_pose import top_down_grasp
+
+    # A can (top 5 cm) and, 25 cm from it, a book standing 20 cm tall: the plain 15 cm lift leaves the can's
+    # bottom below the book's top; carry_clearance lifts it 3 cm over it (the can stood on the table).
+    frame = frame_with_boxes([(0.05, -0.5, 0.033, 0.033, 0.05), (-0.20, -0.5, 0.015, 0.05, 0.20)])
+    grasp = top_down_grasp((0.05, -0.5, 0.03), 0.0)
+    ctx = context(frame)
+    lift_end = {}
+    for clearance in ("0.03", "0"):
+        lift = _planned(ctx, grasp, frame, carry_clearance=clearance)["lift"]
+        lift_end[clearance] = ctx.kinematics.fk(lift.trajectory.positions[-1])[2, 3]
+    assert lift_end["0"] == pytest.approx(0.03 + 0.15, abs=2e-3)
+    assert lift_end["0.03"] == pytest.approx(0.03 + 0.20 + 0.03, abs=5e-3)
+    assert PlanPick.check_ports({"carry_clearance": 0.5}, 0)
 
 
 def test_plan_then_execute_runs_until_the_arm_arrives_and_rejects_a_stale_plan():
@@ -566,6 +587,27 @@ def test_verify_lifted_alone_sets_the_target_back_when_a_neighbour_rose_with_it(
                                clock=ctx.backend.clock, blackboard=bb)
     bb.root.set("gone", gone)
     assert _tick(removed) == Status.SUCCESS and bb.root.get("set_back") == []
+
+
+def test_verify_lifted_alone_sets_the_target_back_when_a_neighbour_sank_as_it_rose():
+    # BOXES[0] (with BOXES[1] on it) leans on the target and sinks 8 mm as the target rises 12 mm.
+    ctx = context()
+    graph = _graph(np.zeros((3, 3)))
+    x1, y1, x2, y2 = graph.detections[2].box_xyxy
+    grasp = GraspRect((x1 + x2) / 2, (y1 + y2) / 2, 20, 40, 0.0)
+    lower, upper, target = BOXES
+    sunk = [(*b[:4], b[4] - 0.008) for b in (lower, upper)] + [(*target[:4], target[4] + 0.012)]
+    frames = dict(b=frame_with_boxes(BOXES), g=frame_with_boxes(BOXES, stamp=2.0), l=frame_with_boxes(sunk, stamp=3.0))
+    leaner, bb = _node(VerifyLiftedAlone, LIFTED_ATTRS, ctx, **frames, graph=graph, t=2, grasp=grasp)
+    assert _tick(leaner) == Status.FAILURE and "sank up to 8 mm" in leaner.feedback_message
+    (entry,) = bb.root.get("set_back")
+    u, v = entry["riser_uv"]  # the centre of what sank: on the neighbour, which goes first
+    x1, y1, x2, y2 = graph.detections[0].box_xyxy
+    assert x1 <= u <= x2 and y1 <= v <= y2
+    unchecked, bb = _node(VerifyLiftedAlone, {**LIFTED_ATTRS, "min_sunk_pixels": "0"}, ctx, **frames, graph=graph,
+                          t=2, grasp=grasp)
+    assert _tick(unchecked) == Status.SUCCESS and not bb.root.contains("set_back")
+    assert VerifyLiftedAlone.check_ports({"min_sunk_pixels": -1}, 0)
 
 
 def test_select_target_takes_what_rose_at_a_test_lift_to_rest_on_the_set_back_object():
