@@ -445,10 +445,12 @@ def plan_pick(
     `_to_pregrasp`); None: a plain joint move.
     carry_z: the height (base frame, the table at 0) the carried object's lowest point must keep over the pile.
     The object's bottom was at or above the table, so a lift of at least carry_z raises it above carry_z; the
-    transfer then keeps the lift's height to straight above the drop and comes straight down to it. Why: the
+    transfer then keeps the lift's height to straight above the drop (a joint move between two poses at one height,
+    within 0.1 mm of it for 32 random grasps over the pile) and comes straight down to it. Why: the
     plain joint move to the drop sags 2–3 cm in its first 30 cm, and a 15 cm lift carried a can into a tall
-    neighbour on piles 3,300,054 and 3,300,128 (twenty-ninth and thirtieth sessions). None: the plain lift and
-    transfer.
+    neighbour on piles 3,300,054 and 3,300,128 (twenty-ninth and thirtieth sessions). A leaning grasp that backs
+    out straight along its tilted approach rises only cos(tilt) of the lift (77 % at 40°), so its object clears
+    carry_z by less: not mended, as measured. None: the plain lift and transfer.
     Raises PlanError naming the segment and waypoint at fault."""
     q_current = np.asarray(q_current, dtype=float)
     if symmetric:
