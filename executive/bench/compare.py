@@ -5,7 +5,8 @@ or more trees per run (a tree's runs on other piles are merged into one), and co
 the first one found (the baseline; `--baseline` picks another) on the piles both ran: per tree, 95 %
 intervals of the insecure-pick rate and the cleared rate with whole piles resampled; per pair, the
 difference in insecure picks pile by pile, its interval, and exact sign tests (insecure picks; piles
-cleared by one tree only). No episode is run.
+cleared by one tree only). No episode is run. With --plot FILE.png, each tree's cleared rate and insecure
+picks against the pile size too.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ def register(subparsers) -> None:
                    "(the tree file's name; default: the first found)")
     p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap resampling")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--plot", default="", metavar="FILE.png",
+                   help="also draw each tree's cleared rate and insecure picks against the pile size (PNG)")
     p.set_defaults(func=run)
 
 
@@ -171,6 +174,13 @@ def _interval(ci: tuple[float, float], percent: bool = True) -> str:
 
 def run(args) -> int:
     result = compare(args.runs, args.seed, args.baseline)
+    if args.plot:
+        if not args.plot.endswith(".png"):
+            raise UsageError(f"--plot {args.plot}: expected a .png file name")
+        from executive.bench.unstack_report import plot_by_pile_size
+
+        series = load_series(args.runs)
+        plot_by_pile_size({label: list(series[label].values()) for label in result["trees"]}, Path(args.plot))
     if args.json:
         print(json.dumps(result))
         return 0

@@ -150,19 +150,20 @@ def write_report(out: Path, records: list[dict], result: dict) -> None:
             f.write(json.dumps(r) + "\n")
     (out / "results.json").write_text(json.dumps(result, indent=1))
     (out / "results.md").write_text(markdown_table(result))
-    _plots(out, records)
+    trees = sorted({r["tree"] for r in records})
+    plot_by_pile_size({Path(t).name: [r for r in records if r["tree"] == t] for t in trees}, out / "unstack.png")
 
 
-def _plots(out: Path, records: list[dict]) -> None:
+def plot_by_pile_size(series: dict[str, list[dict]], path: Path) -> None:
+    """Cleared rate and insecure picks per pick against the objects in the pile, one line per label's episode
+    records, as a PNG at path."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    trees = sorted({r["tree"] for r in records})
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for tree in trees:
-        mine = [r for r in records if r["tree"] == tree]
+    for label, mine in series.items():
         counts = sorted({r["objects"] for r in mine})
         cleared = [
             sum(r["cleared"] for r in mine if r["objects"] == n) / sum(r["objects"] == n for r in mine) for n in counts
@@ -172,13 +173,13 @@ def _plots(out: Path, records: list[dict]) -> None:
             / max(1, sum(r["picks"] for r in mine if r["objects"] == n))
             for n in counts
         ]
-        axes[0].plot(counts, cleared, marker="o", label=Path(tree).name)
-        axes[1].plot(counts, insecure, marker="o", label=Path(tree).name)
+        axes[0].plot(counts, cleared, marker="o", label=label)
+        axes[1].plot(counts, insecure, marker="o", label=label)
     axes[0].set(xlabel="objects in the pile", ylabel="piles cleared", ylim=(-0.05, 1.05), title="Cleared rate")
     axes[1].set(xlabel="objects in the pile", ylabel="insecure picks / picks", title="Insecure picks")
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "unstack.png", dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -107,6 +107,16 @@ def test_text_output_names_both_trees(tmp_path, capsys):
     assert "new.xml against base.xml on 4 common piles: insecure picks +4" in out
 
 
+def test_the_plot_draws_each_tree_against_the_pile_size(tmp_path, capsys):
+    a = _write(tmp_path / "a", [_record("base.xml", s, 0, objects=3 + s % 2) for s in range(4)])
+    b = _write(tmp_path / "b", [_record("new.xml", s, 1, objects=3 + s % 2) for s in range(4)])
+    plot = tmp_path / "by-size.png"
+    assert main(["bench", "compare", a, b, "--plot", str(plot)]) == 0
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and plot.stat().st_size > 10_000
+    assert main(["bench", "compare", a, b, "--plot", str(tmp_path / "by-size.pdf")]) == 2
+    assert "expected a .png" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize(
     "contents, message",
     [
