@@ -53,6 +53,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from scipy import ndimage
 
 from executive.depth_points import camera_points_grid, to_base
 from robot.gripper_geometry import KG2, GripperGeometry
@@ -236,10 +237,9 @@ def _largest_patch(
     (u, v) and the largest amount in it."""
     count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=4)
     sizes = stats[1:, cv2.CC_STAT_AREA].astype(float)
-    if np.isfinite(max_median):
-        for k in np.flatnonzero(sizes >= 20):  # smaller specks are no patch anyway, and many
-            if np.median(amount[labels == k + 1]) > max_median:
-                sizes[k] = 0
+    if np.isfinite(max_median) and count > 1:
+        medians = ndimage.median(amount, labels=labels, index=np.arange(1, count))
+        sizes[np.asarray(medians) > max_median] = 0
     if count <= 1 or sizes.max() == 0:
         return 0, None, 0.0
     biggest = 1 + int(np.argmax(sizes))

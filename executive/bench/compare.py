@@ -155,7 +155,11 @@ def paired(baseline: dict[int, dict], tree: dict[int, dict], labels: tuple[str, 
 
 
 def compare(paths: list[str], seed: int = 0, baseline: str = "") -> dict:
-    series = load_series(paths)
+    return compare_series(load_series(paths), seed, baseline)
+
+
+def compare_series(series: dict[str, dict[int, dict]], seed: int = 0, baseline: str = "") -> dict:
+    """`compare` on series already loaded (load_series)."""
     labels = list(series)
     if baseline:
         if baseline not in series:
@@ -173,13 +177,13 @@ def _interval(ci: tuple[float, float], percent: bool = True) -> str:
 
 
 def run(args) -> int:
-    result = compare(args.runs, args.seed, args.baseline)
+    if args.plot and not args.plot.endswith(".png"):
+        raise UsageError(f"--plot {args.plot}: expected a .png file name")
+    series = load_series(args.runs)
+    result = compare_series(series, args.seed, args.baseline)
     if args.plot:
-        if not args.plot.endswith(".png"):
-            raise UsageError(f"--plot {args.plot}: expected a .png file name")
         from executive.bench.unstack_report import plot_by_pile_size
 
-        series = load_series(args.runs)
         plot_by_pile_size({label: list(series[label].values()) for label in result["trees"]}, Path(args.plot))
     if args.json:
         print(json.dumps(result))

@@ -121,15 +121,16 @@ class PlanPick(Node):
 
     def update(self) -> Status:
         ctx = self.context
-        carry_z, note = self._carry_z(), ""
+        transit_z, carry_z = self._heights_over_the_pile()
+        note = ""
         try:
             try:
-                plan = self._plan(carry_z)
+                plan = self._plan(transit_z, carry_z)
             except PlanError as high:
                 # Out of reach at the carry height: the plain lift and transfer, rather than no pick at all.
                 if carry_z is None or high.segment not in ("lift", "transfer"):
                     raise
-                plan = self._plan(None)
+                plan = self._plan(transit_z, None)
                 note = f"; carried at the plain lift (at the carry height: {high})"
             last = plan.segments[-1].trajectory.positions[-1]
             plan.segments.append(observe_segment(ctx, last, "to_observe"))
@@ -142,7 +143,7 @@ class PlanPick(Node):
         self.feedback_message = f"{len(plan.segments)} segments, {plan.duration:.1f} s{note}"
         return Status.SUCCESS
 
-    def _plan(self, carry_z: float | None) -> PickPlan:
+    def _plan(self, transit_z: float | None, carry_z: float | None) -> PickPlan:
         ctx = self.context
         return plan_pick(
             ctx.kinematics,
@@ -155,22 +156,22 @@ class PlanPick(Node):
             probe_height=self.get_input("probe_height"),
             shake_off_rad=float(np.deg2rad(self.get_input("shake_off"))),
             opening_m=self.get_input("opening"),
-            transit_z=self._transit_z(),
+            transit_z=transit_z,
             carry_z=carry_z,
         )
 
-    def _transit_z(self) -> float | None:
-        return self._above_depth("transit_clearance", TRANSIT_RADIUS_M)
-
-    def _carry_z(self) -> float | None:
-        return self._above_depth("carry_clearance", CARRY_RADIUS_M)
-
-    def _above_depth(self, port: str, radius_m: float) -> float | None:
-        clearance = self.get_input(port)
+    def _heights_over_the_pile(self) -> tuple[float | None, float | None]:
+        """transit_z and carry_z from the frame's depth image (None where the port is 0 or there is no frame),
+        the image deprojected once for both."""
         frame = self.get_input("frame") if self.has_input("frame") else None
-        if clearance <= 0 or frame is None:
-            return None
-        return transit_height(frame, self.get_input("grasp_pose").position, clearance, radius_m)
+        transit, carry = self.get_input("transit_clearance"), self.get_input("carry_clearance")
+        if frame is None or max(transit, carry) <= 0:
+            return None, None
+        cloud, grasp_xyz = points_in_base(frame), self.get_input("grasp_pose").position
+        return (
+            _above_highest_point(cloud, grasp_xyz, transit, TRANSIT_RADIUS_M) if transit > 0 else None,
+            _above_highest_point(cloud, grasp_xyz, carry, CARRY_RADIUS_M) if carry > 0 else None,
+        )
 
 
 def transit_height(frame: RGBDFrame, grasp_xyz, clearance_m: float, radius_m: float = TRANSIT_RADIUS_M) -> float | None:
@@ -178,7 +179,10 @@ def transit_height(frame: RGBDFrame, grasp_xyz, clearance_m: float, radius_m: fl
     depth image within radius_m of the grasp, horizontally: how high the pads travel to the pre-grasp
     (TRANSIT_RADIUS_M), or the carried object's bottom out of the pile (CARRY_RADIUS_M). None when the image
     shows nothing there."""
-    cloud = points_in_base(frame)
+    return _above_highest_point(points_in_base(frame), grasp_xyz, clearance_m, radius_m)
+
+
+def _above_highest_point(cloud: np.ndarray, grasp_xyz, clearance_m: float, radius_m: float) -> float | None:
     near = np.hypot(cloud[:, 0] - grasp_xyz[0], cloud[:, 1] - grasp_xyz[1]) <= radius_m
     if near.sum() < FLOOR_RANK:
         return None
