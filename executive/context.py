@@ -24,6 +24,10 @@ from robot.limits import Limits
 WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "perception" / "weights"
 DEFAULT_GRRN_WEIGHTS = WEIGHTS_DIR / "grrn-twin-small.safetensors"
 DEFAULT_CSL_YOLO_WEIGHTS = WEIGHTS_DIR / "csl-yolo-twin.safetensors"
+# The networks of a run always run on this many torch threads (perception.threads): their scores then do
+# not depend on the machine's cores or on OMP_NUM_THREADS, so a pile's seed gives the same run, and the
+# benchmark records (all made on one thread) replay decision for decision.
+INFERENCE_THREADS = 1
 
 
 class GroundTruth(Protocol):
@@ -46,8 +50,10 @@ class MissingWeights(SetupError):
 
 @dataclass
 class ModelCache:
-    """Loads each network once per run, from .safetensors (never unpickled)."""
+    """Loads each network once per run, from .safetensors (never unpickled); each runs on `threads` torch
+    threads (None: torch's own setting, which makes the scores depend on the machine)."""
 
+    threads: int | None = INFERENCE_THREADS
     _models: dict[tuple[str, str], Any] = field(default_factory=dict)
 
     def _get(self, kind: str, path: Path, loader: Callable[[Path], Any], how_to_train: str) -> Any:
@@ -61,12 +67,18 @@ class ModelCache:
     def grrn(self, path: Path = DEFAULT_GRRN_WEIGHTS) -> Any:
         from perception.grrn.detector import GrrnDetector
 
-        return self._get("GrRN", Path(path), GrrnDetector.load, "train it with `executive train grrn`")
+        def load(p: Path) -> Any:
+            return GrrnDetector.load(p, threads=self.threads)
+
+        return self._get("GrRN", Path(path), load, "train it with `executive train grrn`")
 
     def csl_yolo(self, path: Path = DEFAULT_CSL_YOLO_WEIGHTS) -> Any:
         from perception.csl_yolo.detector import GraspDetector
 
-        return self._get("CSL-YOLO", Path(path), GraspDetector.load, "train it with `executive train csl-yolo`")
+        def load(p: Path) -> Any:
+            return GraspDetector.load(p, threads=self.threads)
+
+        return self._get("CSL-YOLO", Path(path), load, "train it with `executive train csl-yolo`")
 
     def hashes(self) -> dict[str, str]:
         return {f"{kind}:{path}": sha256_file(Path(path)) for kind, path in self._models}

@@ -68,7 +68,8 @@ def run_hardware(args: argparse.Namespace, tree: Path) -> int:
                 Path(args.log) if args.log else default_log_path(),
                 {
                     "tree": {"file": str(tree), "text": tree.read_text()},
-                    "config": {"backend": backend.name, "hardware_config": str(args.config), "tick_hz": args.tick_hz},
+                    "config": {"backend": backend.name, "hardware_config": str(args.config), "tick_hz": args.tick_hz,
+                               "inference_threads": ctx.models.threads},
                     "weights": ctx.models.hashes(),
                 },
             )

@@ -64,6 +64,7 @@ def run_twin_episode(
                         "max_ticks": max_ticks,
                         "split": split,
                         "drop_position": list(settings.drop_position),
+                        "inference_threads": ctx.models.threads,
                     },
                     "seeds": {"pile": seed},
                     "weights": ctx.models.hashes(),

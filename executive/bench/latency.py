@@ -1,8 +1,10 @@
 """`executive bench latency`: median and p95 per stage of the loop on this machine.
 
 Stages: perceive (render or capture), grrn and csl_yolo (a forward pass each, when their weights are
-shipped), reasoning (target and grasp selection and the 3-D grasp pose), ik, ruckig (one segment),
-tick (one tree tick without perception), mcap_write (logging one tick).
+shipped, on the run's fixed INFERENCE_THREADS torch threads, as `executive run` runs them; the same at
+torch's own thread count, the machine's cores, under `networks_at_torch_default_threads`), reasoning
+(target and grasp selection and the 3-D grasp pose), ik, ruckig (one segment), tick (one tree tick
+without perception), mcap_write (logging one tick).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ def register(subparsers) -> None:
 
 def measure(frames: int = 30, seed: int = 3_100_000) -> dict:
     from executive.bench.reasoning import reason_once
-    from executive.context import DEFAULT_CSL_YOLO_WEIGHTS, DEFAULT_GRRN_WEIGHTS, ModelCache
+    from executive.context import INFERENCE_THREADS, ModelCache
     from executive.twin_run import run_twin_episode
     from robot.kinematics import OBSERVE_Q, Kinematics
     from robot.limits import load_limits
@@ -44,17 +46,12 @@ def measure(frames: int = 30, seed: int = 3_100_000) -> dict:
         grasps = episode.ground_truth_grasps()
     finally:
         episode.close()
-    models = ModelCache()
-    for key, path, load in (
-        ("grrn_ms", DEFAULT_GRRN_WEIGHTS, models.grrn),
-        ("csl_yolo_ms", DEFAULT_CSL_YOLO_WEIGHTS, models.csl_yolo),
-    ):
-        if path.is_file():
-            model = load(path)
-            model.predict(frame.color)  # warm-up
-            result[key] = summary_ms(time_ms(lambda m=model: m.predict(frame.color), frames))
-        else:
-            result[key] = None
+    import torch
+
+    result["inference_threads"] = INFERENCE_THREADS
+    result.update(_networks_ms(ModelCache(), frame, frames))
+    default = {"threads": torch.get_num_threads(), **_networks_ms(ModelCache(threads=None), frame, frames)}
+    result["networks_at_torch_default_threads"] = default
 
     result["reasoning_ms"] = summary_ms(time_ms(lambda: reason_once(graph, grasps, frame), frames))
     kin, limits = Kinematics.from_urdf(), load_limits()
@@ -76,6 +73,24 @@ def measure(frames: int = 30, seed: int = 3_100_000) -> dict:
     result["tick_plus_log_ms"] = summary_ms([timings["tick_ms"][k] + timings["log_ms"][k] for k in quiet])
     nets = [result[k]["median"] for k in ("grrn_ms", "csl_yolo_ms") if result.get(k)]
     result["networks_total_median_ms"] = round(sum(nets), 3) if len(nets) == 2 else None
+    return result
+
+
+def _networks_ms(models, frame, frames: int) -> dict:
+    """Both networks' forward passes on the frame's colour image (None for one whose weights are missing)."""
+    from executive.context import DEFAULT_CSL_YOLO_WEIGHTS, DEFAULT_GRRN_WEIGHTS
+
+    result = {}
+    for key, path, load in (
+        ("grrn_ms", DEFAULT_GRRN_WEIGHTS, models.grrn),
+        ("csl_yolo_ms", DEFAULT_CSL_YOLO_WEIGHTS, models.csl_yolo),
+    ):
+        if path.is_file():
+            model = load(path)
+            model.predict(frame.color)  # warm-up
+            result[key] = summary_ms(time_ms(lambda m=model: m.predict(frame.color), frames))
+        else:
+            result[key] = None
     return result
 
 

@@ -1,7 +1,8 @@
 """GraspDetector: RGB image in, oriented grasp rectangles (full-image pixels) out.
 
 letterbox (§3.3) → CSL-YOLO → objectness threshold → θ = arg-max angle bin − 90° → rotated NMS
-(exact polygon IoU) → back to image pixels, best score first. The score is the objectness.
+(exact polygon IoU) → back to image pixels, best score first. The score is the objectness. With
+`threads`, every forward pass runs on that many torch threads (perception.threads).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from perception.csl_yolo.letterbox import letterbox
 from perception.csl_yolo.model import CslYolo
 from perception.csl_yolo.rotated import rotated_nms
 from perception.csl_yolo.weights import load_weights
+from perception.threads import check_threads, torch_threads
 from perception.types import GraspRect, wrap_angle_deg
 
 
@@ -26,8 +28,9 @@ def _check_conf(threshold: float) -> float:
 
 class GraspDetector:
     def __init__(self, model: CslYolo, card: dict | None = None, conf_threshold: float = 0.25,
-                 iou_threshold: float = 0.4, max_det: int = 100, pre_nms: int = 1000):
+                 iou_threshold: float = 0.4, max_det: int = 100, pre_nms: int = 1000, threads: int | None = None):
         _check_conf(conf_threshold)
+        self.threads = check_threads(threads)
         if not 0.0 < iou_threshold <= 1.0:
             raise ValueError(f"iou_threshold must be in (0, 1], got {iou_threshold}")
         self.model = model.eval()
@@ -65,7 +68,8 @@ class GraspDetector:
         threshold = self.conf_threshold if conf_threshold is None else _check_conf(float(conf_threshold))
         img, lb = letterbox(rgb, self.img_size)
         x = torch.from_numpy(np.ascontiguousarray(img.transpose(2, 0, 1))).unsqueeze(0).float().div_(255.0)
-        boxes, obj, ang = self.model.decode(self.model(x))
+        with torch_threads(self.threads):
+            boxes, obj, ang = self.model.decode(self.model(x))
         scores = obj[0].sigmoid()
         keep = torch.nonzero(scores > threshold).flatten()
         if keep.numel() == 0:

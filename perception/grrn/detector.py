@@ -5,7 +5,9 @@
     graph.adjacency[i, j]                  # P(detection i rests on detection j)
 
 The image is resized to the config's input size; boxes come back in the full image's pixels.
-Detections with score ≥ score_threshold are kept, best first; object_id is the list index.
+Detections with score ≥ score_threshold are kept, best first; object_id is the list index. With
+`threads`, every forward pass runs on that many torch threads (perception.threads: the same image, the
+same bits, on any machine of the same CPU kind).
 """
 
 from __future__ import annotations
@@ -19,13 +21,15 @@ from perception.grrn import weights as weights_io
 from perception.grrn.box_ops import box_cxcywh_to_xyxy
 from perception.grrn.data import resize_rgb, to_tensor
 from perception.grrn.grrn import GrRN
+from perception.threads import check_threads, torch_threads
 from perception.types import Detection, StackGraph
 
 
 class GrrnDetector:
-    def __init__(self, model: GrRN, card: dict | None = None, score_threshold: float = 0.5):
+    def __init__(self, model: GrRN, card: dict | None = None, score_threshold: float = 0.5, threads: int | None = None):
         if not 0.0 <= score_threshold <= 1.0:
             raise ValueError(f"score_threshold {score_threshold}: expected a value in [0, 1]")
+        self.threads = check_threads(threads)
         self.model = model.eval()
         self.card = card or {}
         self.cfg = model.cfg
@@ -33,10 +37,10 @@ class GrrnDetector:
         self.score_threshold = score_threshold
 
     @classmethod
-    def load(cls, weights_path: str | Path, score_threshold: float = 0.5) -> GrrnDetector:
+    def load(cls, weights_path: str | Path, score_threshold: float = 0.5, threads: int | None = None) -> GrrnDetector:
         """Weights + card (perception.grrn.weights); a WeightsError names any problem with them."""
         model, card = weights_io.load(weights_path)
-        return cls(model, card, score_threshold)
+        return cls(model, card, score_threshold, threads)
 
     def _check(self, rgb: np.ndarray) -> None:
         if not isinstance(rgb, np.ndarray):
@@ -54,7 +58,8 @@ class GrrnDetector:
         h0, w0 = rgb.shape[:2]
         cfg = self.cfg
         image = to_tensor(resize_rgb(rgb, cfg.input_width, cfg.input_height).astype(np.float32) / 255.0)[None]
-        out = self.model(image)
+        with torch_threads(self.threads):
+            out = self.model(image)
         logits = out["pred_logits"][0]
         if cfg.cls_loss == "focal":
             probs = logits.sigmoid()

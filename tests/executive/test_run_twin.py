@@ -47,6 +47,7 @@ def test_the_log_holds_every_tick_and_the_decisions(oracle_runs):
     kinds = [d.kind for d in log.decisions]
     assert kinds.count("target") >= 3 and kinds.count("grasp") >= 3
     assert log.tree_text.startswith("<?xml")
+    assert json.loads(log.metadata["config"]["inference_threads"]) == 1  # the networks' thread count, fixed
 
 
 def test_replaying_with_its_own_tree_reproduces_every_decision(oracle_runs):
