@@ -18,8 +18,9 @@ by robot.validation.
                far along a tilted approach, out as far as the pre-grasp or, failing that, a shorter way
                (down to none) and then straight up; see _lift)
   transfer     joint move to the drop (release) pose                          → executive OPENS the gripper;
-               with carry_z, the lift rises at least to carry_z and the joint move goes to straight above
-               the drop at the lift's height, then straight down (see plan_pick)
+               with carry_z, the lift rises at least carry_z (a tilted one goes on straight up to it) and
+               the joint move goes to straight above the drop at the lift's height, then straight down
+               (see plan_pick)
   retreat      straight up by retreat_height; with shake_off > 0, first a turn of the open hand about its
                approach (the wrist roll, joint 6) by that angle, so an object that hangs on a finger after
                the release falls into the tray instead of being carried back over the table
@@ -62,6 +63,8 @@ LIFT_TILT_COS = 0.999
 # A tilted lift whose line along the approach leaves the reach backs out this many shorter ways, from the
 # pre-grasp's distance down to none (straight up from the grasp), before the plan gives up.
 LIFT_BACK_OUT_TRIES = 5
+# A lift that ends less than this short of the height it must reach is taken as reaching it (m).
+RISE_TOLERANCE_M = 1e-3
 # The wrist roll: joint 6 turns the hand about its approach axis, through the end-effector point.
 WRIST_ROLL_JOINT = 5
 
@@ -344,16 +347,18 @@ def _retreat(kin: Kinematics, q_drop: np.ndarray, drop_pose: Pose, limits: Limit
 
 
 def _lift(kin: Kinematics, q_start: np.ndarray, grasp_pose: Pose, limits: Limits, lift_height: float,
-          pregrasp_height: float, cartesian_steps: int) -> tuple[Trajectory, np.ndarray]:
+          pregrasp_height: float, cartesian_steps: int, min_rise: float = 0.0) -> tuple[Trajectory, np.ndarray]:
     """Back out along the approach by lift_height. Where a tilted (leaning) approach's line leaves the arm's
     reach that far out, back out along it a shorter way — as far as the pre-grasp first (the arm came in
     that way), then shorter and shorter, down to not at all — and then straight up until the grasp point is
     lift_height above the grasp. The farther along the approach, the cleaner the object leaves what it
     leaned on; near the edge of the reach only a short way is left (pile 3,300,048: a book leaning 38° on a
-    duck half a metre out, whose lift the arm reached only after backing out 5 cm, not 10)."""
+    duck half a metre out, whose lift the arm reached only after backing out 5 cm, not 10).
+    min_rise: the grasp point ends at least this much above the grasp. Backed out all the way along a tilted
+    approach it rose only cos(tilt) of lift_height (77 % at 40°): it then goes on straight up by the rest."""
     try:
-        return plan_cartesian(kin, q_start, offset_along_approach(grasp_pose, -lift_height), limits, "lift",
-                              cartesian_steps)
+        traj, q_end = plan_cartesian(kin, q_start, offset_along_approach(grasp_pose, -lift_height), limits, "lift",
+                                     cartesian_steps)
     except PlanError as straight:
         if grasp_pose.matrix()[2, 2] < -LIFT_TILT_COS:  # straight down: no other way out
             raise
@@ -372,6 +377,12 @@ def _lift(kin: Kinematics, q_start: np.ndarray, grasp_pose: Pose, limits: Limits
                 continue
             return concatenate(parts + [up], "lift"), q_up
         raise straight from None
+    short = float(grasp_pose.position[2]) + min_rise - float(kin.fk(q_end)[2, 3])
+    if short <= RISE_TOLERANCE_M:
+        return traj, q_end
+    end = Pose.from_matrix(kin.fk(q_end))
+    up, q_up = plan_cartesian(kin, q_end, offset_vertical(end, short), limits, "lift", cartesian_steps)
+    return concatenate([traj, up], "lift"), q_up
 
 
 def _to_pregrasp(kin: Kinematics, q_current: np.ndarray, pregrasp: Pose, limits: Limits, transit_z: float | None,
@@ -448,9 +459,9 @@ def plan_pick(
     transfer then keeps the lift's height to straight above the drop (a joint move between two poses at one height,
     within 0.1 mm of it for 32 random grasps over the pile) and comes straight down to it. Why: the
     plain joint move to the drop sags 2–3 cm in its first 30 cm, and a 15 cm lift carried a can into a tall
-    neighbour on piles 3,300,054 and 3,300,128 (twenty-ninth and thirtieth sessions). A leaning grasp that backs
-    out straight along its tilted approach rises only cos(tilt) of the lift (77 % at 40°), so its object clears
-    carry_z by less: not mended, as measured. None: the plain lift and transfer.
+    neighbour on piles 3,300,054 and 3,300,128 (twenty-ninth and thirtieth sessions). A leaning grasp backs out
+    along its tilted approach, which rises only cos(tilt) of the way (77 % at 40°), and then goes on straight up
+    to carry_z (`_lift` min_rise). None: the plain lift and transfer.
     Raises PlanError naming the segment and waypoint at fault."""
     q_current = np.asarray(q_current, dtype=float)
     if symmetric:
@@ -477,7 +488,8 @@ def plan_pick(
 
     if carry_z is not None:
         lift_height = max(lift_height, carry_z)
-    traj, q_lift = _lift(kin, q_lift_start, grasp_pose, limits, lift_height, pregrasp_height, cartesian_steps)
+    traj, q_lift = _lift(kin, q_lift_start, grasp_pose, limits, lift_height, pregrasp_height, cartesian_steps,
+                         min_rise=0.0 if carry_z is None else carry_z)
     segments.append(_checked("lift", traj, q_lift_start, limits, kin, pad_gap_m=opening_m))
 
     if symmetric:

@@ -287,6 +287,21 @@ def test_with_a_carry_height_the_object_clears_the_pile_all_the_way_to_above_the
     np.testing.assert_allclose(low["lift"].trajectory.positions, plain["lift"].trajectory.positions)
 
 
+def test_a_leaning_grasp_with_a_carry_height_backs_out_along_its_approach_then_rises_straight_up_to_it(kin, limits):
+    # Leaning 35°: backed out 23 cm along the approach, the grasp point rises only 23·cos 35° = 18.8 cm.
+    grasp = leaning_grasp([0.0, -0.45, 0.06], 0.0, math.radians(35.0))
+    carry_z = 0.23
+    plain = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, opening_m=0.06, lift_height=carry_z)
+    plain_end = kin.fk(plain["lift"].trajectory.positions[-1])[:3, 3]
+    assert plain_end[2] - grasp.position[2] == pytest.approx(carry_z * math.cos(math.radians(35.0)), abs=2e-3)
+    plan = plan_pick(kin, OBSERVE_Q, grasp, DROP, limits, opening_m=0.06, carry_z=carry_z)
+    pts = kin.frames_batch(plan["lift"].trajectory.positions)[:, -1, :3, 3]
+    out = offset_along_approach(plan.grasp_pose, -carry_z).position
+    assert np.linalg.norm(pts - out, axis=1).min() < 0.002  # out along the approach first, as far as before
+    np.testing.assert_allclose(pts[-1], [out[0], out[1], grasp.position[2] + carry_z], atol=2e-3)  # then up
+    assert plan["lift"].report.ok and plan["transfer"].report.ok
+
+
 def test_cartesian_refines_until_straight(kin, limits):
     q_pre = kin.ik(top_down_grasp([0.0, -0.5, 0.14], 0.0).matrix(), OBSERVE_Q).q
     goal = top_down_grasp([0.0, -0.5, 0.04], 0.0)
