@@ -28,9 +28,6 @@ FINGER_CLOSED_M = 0.0425
 FINGER_SPEED_M_S = 0.05
 STALL_SPEED_M_S = 1e-3  # a closing finger slower than this has met the object
 FINGER_LATCH_SQUEEZE_M = 0.003  # a stalled finger's frozen command lies this far inside the object
-# A latched finger further out than the innermost it has been by more than this was pushed out (PyBullet's soft
-# contact; the worm gear would not give): the object moved across the hand, it did not get thinner between the pads.
-FINGER_PUSHED_OUT_M = 0.0005
 # Opening is not force-limited: the fingers open with their motors' full effort (the URDF's finger
 # effort limit). Opened with only a grasp's 20 N, a finger on a held can stayed shut: PyBullet resolves
 # some cylinder-against-box contacts with the normal the wrong way round, the contact then pushes the
@@ -174,7 +171,6 @@ class TwinGripper:
         self._command = np.zeros(2)  # per finger: where its motor is told to be now
         self._force = FINGER_OPEN_FORCE_N
         self._latched: list[float | None] = [None, None]  # per finger: the frozen command
-        self._innermost = [0.0, 0.0]  # per latched finger: the furthest in it has been since it latched
         for j in self.joints:
             pb.changeDynamics(
                 world.arm, j, lateralFriction=friction, spinningFriction=0.01, physicsClientId=world.client
@@ -193,21 +189,8 @@ class TwinGripper:
                 stalled = abs(dq[k]) < STALL_SPEED_M_S and self._command[k] - q[k] > FINGER_LATCH_SQUEEZE_M
                 if self._latched[k] is None and stalled:
                     self._latched[k] = float(q[k]) + FINGER_LATCH_SQUEEZE_M
-                    self._innermost[k] = float(q[k])
-            pushed_out = [self._latched[k] is not None and q[k] < self._innermost[k] - FINGER_PUSHED_OUT_M
-                          for k in range(2)]
-            for k in range(2):
-                if self._latched[k] is None:
-                    continue
-                # An object that turns between the pads gets thinner there and lets both fingers in; the
-                # motor drives on, so the squeeze lead follows the finger in (a frozen command ran out of
-                # lead as a box turned, its squeeze fell to nothing and it dropped out of the hand on the way
-                # to the tray: pile 3,300,013, thirty-first session). Not while the other finger is pushed out:
-                # then the object moves across the hand, and following it would walk it out between the pads.
-                if q[k] > self._innermost[k] and not pushed_out[1 - k]:
-                    self._innermost[k] = float(q[k])
-                    self._latched[k] = min(float(q[k]) + FINGER_LATCH_SQUEEZE_M, FINGER_CLOSED_M)
-                commands[k] = self._latched[k]
+                if self._latched[k] is not None:
+                    commands[k] = self._latched[k]
         pb.setJointMotorControlArray(
             self.world.arm,
             self.joints,

@@ -140,32 +140,6 @@ def test_a_held_box_stays_between_the_fingers_through_the_transfer(twin):
     assert world.in_tray(can.body), "the released can fell into the tray"
 
 
-def test_stalled_fingers_follow_an_object_that_gets_thinner_between_the_pads(twin):
-    """The motor drives on behind a stalled finger: an object that turns in the hand, and so gets thinner between
-    the pads, is still squeezed (a frozen command ran out of its 3 mm lead and let a box drop on the way to the
-    tray). Here the 40 mm box is swapped for a 28 mm one in the closed hand: the fingers close on it."""
-    import pybullet as pb
-
-    world, backend = twin
-    wide = world.add_object(ObjectSpec("box", 0, Shape("box", (0.02, 0.04, 0.025), mass=0.1)),
-                            np.array([PILE_CENTER[0], PILE_CENTER[1], 0.025]), np.array([0, 0, 0, 1.0]))
-    world.settle(0.5)
-    _hand_lowered_to(backend, top_down_grasp((PILE_CENTER[0], PILE_CENTER[1], 0.03), 0.0))
-    backend.gripper.close(20.0)
-    backend.clock.advance(1.2)
-    assert 0.085 - backend.gripper.finger_positions().sum() == pytest.approx(0.04, abs=0.004)
-    pb.resetBasePositionAndOrientation(wide.body, [1.0, 1.0, 0.025], [0, 0, 0, 1], physicsClientId=world.client)
-    thin = world.add_object(ObjectSpec("box", 1, Shape("box", (0.014, 0.04, 0.025), mass=0.1)),
-                            np.array([PILE_CENTER[0], PILE_CENTER[1], 0.025]), np.array([0, 0, 0, 1.0]))
-    backend.clock.advance(1.0)
-    assert 0.085 - backend.gripper.finger_positions().sum() == pytest.approx(0.028, abs=0.004)
-    squeeze = [sum(c[9] for c in pb.getContactPoints(bodyA=world.arm, linkIndexA=j, bodyB=thin.body,
-                                                     physicsClientId=world.client))
-               for j in backend.gripper.joints]
-    assert min(squeeze) > 5.0, f"both pads press on the thinner box (N): {squeeze}"
-    assert backend.gripper.is_holding()
-
-
 def _close_on_offset_box(world, backend, forces: list[float]) -> float:
     """A 40 mm box on the table, the hand lowered round it 12 mm off its middle along the closing axis,
     then closed at each force in turn: how far (m) the box was pushed across the table."""
