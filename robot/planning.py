@@ -355,7 +355,8 @@ def _lift(kin: Kinematics, q_start: np.ndarray, grasp_pose: Pose, limits: Limits
     leaned on; near the edge of the reach only a short way is left (pile 3,300,048: a book leaning 38° on a
     duck half a metre out, whose lift the arm reached only after backing out 5 cm, not 10).
     min_rise: the grasp point ends at least this much above the grasp. Backed out all the way along a tilted
-    approach it rose only cos(tilt) of lift_height (77 % at 40°): it then goes on straight up by the rest."""
+    approach it rose only cos(tilt) of lift_height (77 % at 40°): it then goes on straight up by the rest, where
+    the arm reaches that high."""
     try:
         traj, q_end = plan_cartesian(kin, q_start, offset_along_approach(grasp_pose, -lift_height), limits, "lift",
                                      cartesian_steps)
@@ -381,7 +382,10 @@ def _lift(kin: Kinematics, q_start: np.ndarray, grasp_pose: Pose, limits: Limits
     if short <= RISE_TOLERANCE_M:
         return traj, q_end
     end = Pose.from_matrix(kin.fk(q_end))
-    up, q_up = plan_cartesian(kin, q_end, offset_vertical(end, short), limits, "lift", cartesian_steps)
+    try:
+        up, q_up = plan_cartesian(kin, q_end, offset_vertical(end, short), limits, "lift", cartesian_steps)
+    except PlanError:  # the rest is beyond the arm: the lift ends where the tilted line does, short of min_rise
+        return traj, q_end
     return concatenate([traj, up], "lift"), q_up
 
 
