@@ -18,7 +18,9 @@
      only 15 mm down the sides) as soon as GrRN gives the target a support above 0.15 (support_threshold): its
      "rests on" probabilities run low, and pads that go deeper under a plate or a bar close on what it lies on
      and lift both. When nothing scores 0.3 but the depth image
-     shows something in the pile region, GrRN looks again down to 0.1. Every pick starts with a test lift
+     shows something in the pile region, GrRN looks again down to 0.1; and when no candidate plans at all (GrRN
+     may have missed what stands in the hand's way), the camera looks again and the candidates are planned from
+     the detections down to 0.1. Every pick starts with a test lift
      (ExecuteTestedPick, probe_height="0.012"): the camera looks after the grip and again 12 mm up; an
      object that lifted anything else with it, or under which a leaning neighbour sank, is set back down and left
      until another object has gone (GrRN misses relations: lifting is the last chance to notice one). The lift
