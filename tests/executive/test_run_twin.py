@@ -150,3 +150,13 @@ def test_a_book_lying_across_two_mugs_is_picked_with_a_leaning_grasp(tmp_path):
     first = summary.pick_records[0]
     assert first["picked_label"] == "book" and first["held"]
     assert 25.0 <= abs(first["lean_deg"]) <= 40.0
+
+
+@pytest.mark.slow
+def test_when_nothing_plans_the_learned_tree_looks_again_and_plans_from_faint_detections():
+    # Pile 3,300,166: GrRN saw a bar on a book above 0.3; every grasp of the bar put the palm onto a third object
+    # it scored 0.14, and the same round failed 24 times without a pick (111 ticks). Planned from the detections
+    # down to 0.1, the hand picks (the pile's first pick starts within 600 ticks). Tied to the shipped weights (and
+    # their one-thread scores).
+    summary = run_twin_episode(TREES / "unstack.xml", 3_300_166, (3, 6), write_log=False, max_ticks=600)
+    assert summary.picks >= 1 and summary.ticks == 600, summary
