@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -67,17 +68,13 @@ class ModelCache:
     def grrn(self, path: Path = DEFAULT_GRRN_WEIGHTS) -> Any:
         from perception.grrn.detector import GrrnDetector
 
-        def load(p: Path) -> Any:
-            return GrrnDetector.load(p, threads=self.threads)
-
+        load = partial(GrrnDetector.load, threads=self.threads)
         return self._get("GrRN", Path(path), load, "train it with `executive train grrn`")
 
     def csl_yolo(self, path: Path = DEFAULT_CSL_YOLO_WEIGHTS) -> Any:
         from perception.csl_yolo.detector import GraspDetector
 
-        def load(p: Path) -> Any:
-            return GraspDetector.load(p, threads=self.threads)
-
+        load = partial(GraspDetector.load, threads=self.threads)
         return self._get("CSL-YOLO", Path(path), load, "train it with `executive train csl-yolo`")
 
     def hashes(self) -> dict[str, str]:

@@ -378,10 +378,10 @@ def _lift(kin: Kinematics, q_start: np.ndarray, grasp_pose: Pose, limits: Limits
                 continue
             return concatenate(parts + [up], "lift"), q_up
         raise straight from None
-    short = float(grasp_pose.position[2]) + min_rise - float(kin.fk(q_end)[2, 3])
+    end = Pose.from_matrix(kin.fk(q_end))
+    short = float(grasp_pose.position[2]) + min_rise - float(end.position[2])
     if short <= RISE_TOLERANCE_M:
         return traj, q_end
-    end = Pose.from_matrix(kin.fk(q_end))
     try:
         up, q_up = plan_cartesian(kin, q_end, offset_vertical(end, short), limits, "lift", cartesian_steps)
     except PlanError:  # the rest is beyond the arm: the lift ends where the tilted line does, short of min_rise

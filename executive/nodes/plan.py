@@ -169,20 +169,16 @@ class PlanPick(Node):
             return None, None
         cloud, grasp_xyz = points_in_base(frame), self.get_input("grasp_pose").position
         return (
-            _above_highest_point(cloud, grasp_xyz, transit, TRANSIT_RADIUS_M) if transit > 0 else None,
-            _above_highest_point(cloud, grasp_xyz, carry, CARRY_RADIUS_M) if carry > 0 else None,
+            above_highest_point(cloud, grasp_xyz, transit, TRANSIT_RADIUS_M) if transit > 0 else None,
+            above_highest_point(cloud, grasp_xyz, carry, CARRY_RADIUS_M) if carry > 0 else None,
         )
 
 
-def transit_height(frame: RGBDFrame, grasp_xyz, clearance_m: float, radius_m: float = TRANSIT_RADIUS_M) -> float | None:
+def above_highest_point(cloud: np.ndarray, grasp_xyz, clearance_m: float, radius_m: float) -> float | None:
     """clearance_m above the highest point (the FLOOR_RANK-th highest, so a few noisy pixels do not count) of the
-    depth image within radius_m of the grasp, horizontally: how high the pads travel to the pre-grasp
-    (TRANSIT_RADIUS_M), or the carried object's bottom out of the pile (CARRY_RADIUS_M). None when the image
-    shows nothing there."""
-    return _above_highest_point(points_in_base(frame), grasp_xyz, clearance_m, radius_m)
-
-
-def _above_highest_point(cloud: np.ndarray, grasp_xyz, clearance_m: float, radius_m: float) -> float | None:
+    cloud (N, 3, base frame) within radius_m of the grasp, horizontally: how high the pads travel to the pre-grasp
+    (TRANSIT_RADIUS_M), or the carried object's bottom out of the pile (CARRY_RADIUS_M). None when the cloud has
+    nothing there."""
     near = np.hypot(cloud[:, 0] - grasp_xyz[0], cloud[:, 1] - grasp_xyz[1]) <= radius_m
     if near.sum() < FLOOR_RANK:
         return None

@@ -8,6 +8,7 @@ from py_trees.common import Status
 
 from executive.bt.blackboard import Blackboard
 from executive.bt.loader import instantiate_node
+from executive.depth_points import points_in_base
 from executive.nodes import (
     AnyDetected,
     ComputeGraspPose,
@@ -25,7 +26,7 @@ from executive.nodes import (
     VerifyRemoved,
 )
 from executive.nodes.attempts import remember
-from executive.nodes.plan import transit_height
+from executive.nodes.plan import TRANSIT_RADIUS_M, above_highest_point
 from executive.nodes.select_target import risers, set_back_detections
 from executive.nodes.verify import box_iou, riser_outside_box, set_back_entry
 from perception.types import Detection, GraspRect, StackGraph
@@ -301,7 +302,8 @@ def test_plan_pick_brings_the_hand_to_the_pregrasp_above_a_tall_neighbour():
     # A can (top 5 cm) and, 10 cm beside it, a book standing 12 cm tall: the pre-grasp's pads would be at 11.8 cm.
     frame = frame_with_boxes([(0.05, -0.5, 0.033, 0.033, 0.05), (0.15, -0.5, 0.015, 0.05, 0.12)])
     grasp = top_down_grasp((0.05, -0.5, 0.03), 0.0)
-    assert transit_height(frame, grasp.position, 0.03) == pytest.approx(0.15, abs=0.003)
+    assert above_highest_point(points_in_base(frame), grasp.position, 0.03, TRANSIT_RADIUS_M) == pytest.approx(
+        0.15, abs=0.003)
     ctx = context(frame)
     lowest = {}
     for clearance in ("0.03", "0"):
