@@ -2,7 +2,8 @@
 
 Each query looks at only `points` locations per head and level, placed around its reference
 point by learned offsets, and sums the bilinearly sampled values with learned weights
-(softmax over levels × points). Sampling is `F.grid_sample`, so no compiled kernel is needed.
+(softmax over levels × points). Sampling is `F.grid_sample` or, without gradients, one `F.embedding_bag`,
+so no compiled kernel is needed.
 """
 
 from __future__ import annotations
@@ -12,6 +13,10 @@ import math
 import torch
 import torch.nn.functional as F
 from torch import nn
+
+# The four bilinear corners of a sample, as offsets from its floor cell: (x, y) = (0,0), (1,0), (0,1), (1,1).
+_CORNER_DX = (0.0, 1.0, 0.0, 1.0)
+_CORNER_DY = (0.0, 0.0, 1.0, 1.0)
 
 
 def ms_deform_attn(
@@ -24,7 +29,25 @@ def ms_deform_attn(
 
     value (N, S, M, D) with S = Σ Hₗ·Wₗ; sampling_locations (N, Lq, M, L, P, 2) as (x, y) in [0, 1];
     attention_weights (N, Lq, M, L, P), already softmaxed over L·P. Returns (N, Lq, M·D).
+
+    Bilinear sampling as `F.grid_sample(align_corners=False, padding_mode="zeros")` does it: pixel centres at
+    (k + 0.5) / size, corners outside the map count zero. Two ways to the same sums (they agree to float
+    rounding): when a gradient is wanted, grid_sample level by level; otherwise one `F.embedding_bag`.
+    On one CPU thread the bag is 3× faster forward (the encoder's 1,020 queries: 6.5 against 21 ms a layer),
+    but its backward sorts a million indices and a training step of 4 images took 10 % longer with it.
     """
+    if torch.is_grad_enabled() and any(t.requires_grad for t in (value, sampling_locations, attention_weights)):
+        return _sampled_level_by_level(value, spatial_shapes, sampling_locations, attention_weights)
+    return _one_weighted_sum(value, spatial_shapes, sampling_locations, attention_weights)
+
+
+def _sampled_level_by_level(
+    value: torch.Tensor,
+    spatial_shapes: list[tuple[int, int]],
+    sampling_locations: torch.Tensor,
+    attention_weights: torch.Tensor,
+) -> torch.Tensor:
+    """grid_sample each level at its samples, weight them and sum (training: the faster backward)."""
     n, _, m, d = value.shape
     _, lq, _, n_levels, p, _ = sampling_locations.shape
     values = value.split([h * w for h, w in spatial_shapes], dim=1)
@@ -39,6 +62,47 @@ def ms_deform_attn(
         term = (sampled * weights[:, :, :, lvl]).sum(-1)  # (N·M, D, Lq)
         out = term if out is None else out + term
     return out.view(n, m * d, lq).transpose(1, 2).contiguous()
+
+
+def _one_weighted_sum(
+    value: torch.Tensor,
+    spatial_shapes: list[tuple[int, int]],
+    sampling_locations: torch.Tensor,
+    attention_weights: torch.Tensor,
+) -> torch.Tensor:
+    """Every sample's four corners, weighted by their bilinear weight times the sample's attention weight,
+    in one weighted sum per query and head: `F.embedding_bag` over the flattened values (inference)."""
+    n, s, m, d = value.shape
+    _, lq, _, n_levels, p, _ = sampling_locations.shape
+    dtype = sampling_locations.dtype
+    if n * m * s > 2.0 / torch.finfo(dtype).eps:  # integers stay exact up to 2 / eps (2²⁴ in float32)
+        raise ValueError(f"{n}·{m}·{s} value rows: too many to index exactly in {dtype}")
+    table = value.permute(0, 2, 1, 3).reshape(n * m * s, d)  # row (n·M + m)·S + token
+    # Per level, as (L, 1, 1) to broadcast over (…, L, P, 4); row numbers are exact integers in `dtype`.
+    sizes = torch.tensor(spatial_shapes, dtype=dtype, device=value.device)
+    h, w = sizes[:, 0].view(n_levels, 1, 1), sizes[:, 1].view(n_levels, 1, 1)
+    tokens = [hl * wl for hl, wl in spatial_shapes]
+    starts = torch.tensor([sum(tokens[:k]) for k in range(n_levels)], dtype=dtype, device=value.device)
+    starts = starts.view(n_levels, 1, 1)
+    dx = torch.tensor(_CORNER_DX, dtype=dtype, device=value.device)
+    dy = torch.tensor(_CORNER_DY, dtype=dtype, device=value.device)
+    # One bag per (n, m, query): L·P samples × 4 corners.
+    loc = sampling_locations.permute(0, 2, 1, 3, 4, 5)  # (N, M, Lq, L, P, 2)
+    attn = attention_weights.permute(0, 2, 1, 3, 4)[..., None]  # (N, M, Lq, L, P, 1)
+    x = loc[..., 0, None] * w - 0.5
+    y = loc[..., 1, None] * h - 0.5
+    xi, yi = x.floor() + dx, y.floor() + dy  # (N, M, Lq, L, P, 4)
+    bilinear = (1 - (x - xi).abs()) * (1 - (y - yi).abs())
+    inside = (xi >= 0) & (xi <= w - 1) & (yi >= 0) & (yi <= h - 1)
+    weights = torch.where(inside, bilinear * attn, 0.0)
+    # A corner outside the map (or of a NaN location) reads its bag's first row, with weight 0.
+    rows = (torch.arange(n * m, dtype=dtype, device=value.device) * s).view(n, m, 1, 1, 1, 1)
+    rows = rows + torch.where(inside, starts + yi * w + xi, 0.0)
+    per_bag = n_levels * p * 4
+    out = F.embedding_bag(
+        rows.long().reshape(-1, per_bag), table, per_sample_weights=weights.reshape(-1, per_bag), mode="sum"
+    )  # (N·M·Lq, D)
+    return out.view(n, m, lq, d).permute(0, 2, 1, 3).reshape(n, lq, m * d)
 
 
 class MSDeformAttn(nn.Module):

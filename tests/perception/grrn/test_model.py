@@ -109,14 +109,16 @@ def _naive_bilinear(value: torch.Tensor, x: float, y: float) -> torch.Tensor:
     return out
 
 
-def test_deformable_attention_core_matches_a_naive_loop():
+@pytest.mark.parametrize("gradient", [True, False], ids=["training: grid_sample", "inference: embedding_bag"])
+def test_deformable_attention_core_matches_a_naive_loop(gradient):
     torch.manual_seed(0)
     shapes = [(4, 5), (2, 3)]
     n, m, d, lq, p = 2, 2, 3, 3, 2
-    value = torch.randn(n, sum(h * w for h, w in shapes), m, d)
+    value = torch.randn(n, sum(h * w for h, w in shapes), m, d, requires_grad=gradient)
     loc = torch.rand(n, lq, m, len(shapes), p, 2) * 1.2 - 0.1  # some samples fall outside the map
     weights = torch.rand(n, lq, m, len(shapes), p).flatten(-2).softmax(-1).view(n, lq, m, len(shapes), p)
-    out = ms_deform_attn(value, shapes, loc, weights)
+    out = ms_deform_attn(value, shapes, loc, weights).detach()
+    value = value.detach()
     starts = [0, shapes[0][0] * shapes[0][1]]
     for b in range(n):
         for q in range(lq):
@@ -128,6 +130,27 @@ def test_deformable_attention_core_matches_a_naive_loop():
                         x, y = loc[b, q, head, lvl, k].tolist()
                         acc += weights[b, q, head, lvl, k] * _naive_bilinear(v, x, y)
                 assert torch.allclose(out[b, q, head * d : (head + 1) * d], acc, atol=1e-5)
+
+
+def test_deformable_attention_core_gives_the_same_sums_with_and_without_gradients_and_ignores_nan_samples():
+    torch.manual_seed(1)
+    shapes = [(24, 32), (12, 16), (6, 8), (3, 4)]
+    n, m, d, lq, p = 1, 4, 8, 50, 4
+    value = torch.randn(n, sum(h * w for h, w in shapes), m, d)
+    loc = torch.rand(n, lq, m, len(shapes), p, 2) * 1.2 - 0.1
+    weights = torch.rand(n, lq, m, len(shapes), p).flatten(-2).softmax(-1).view(n, lq, m, len(shapes), p)
+    trained = ms_deform_attn(value.requires_grad_(), shapes, loc, weights)
+    assert trained.requires_grad  # the path that backpropagates
+    with torch.inference_mode():
+        inferred = ms_deform_attn(value, shapes, loc, weights)
+        assert torch.allclose(trained.detach(), inferred, atol=1e-6)
+        # A sample that lands nowhere counts zero, whatever its weight: as if its weight were zero.
+        unweighted = weights.clone()
+        unweighted[0, 0, 0, 0, 0] = 0.0
+        expected = ms_deform_attn(value, shapes, loc, unweighted)
+        assert not torch.allclose(expected, inferred, atol=1e-6)
+        loc[0, 0, 0, 0, 0] = float("nan")
+        assert torch.allclose(ms_deform_attn(value, shapes, loc, weights), expected, atol=1e-6)
 
 
 def test_deformable_attention_initialisation():
