@@ -30,7 +30,17 @@
             <DetectGrasps source="csl_yolo" conf_threshold="0.1" frame="{frame}" grasps="{grasps}"/>
             <Fallback>
               <Sequence>
-                <SubTree ID="PlanSecurePick" _autoremap="true"/>
+                <Fallback name="PlanOrLookAgain">
+                  <SubTree ID="PlanSecurePick" _autoremap="true"/>
+                  <!-- Nothing plans: unstack.xml's second look (there GrRN may have missed what stands in the
+                       hand's way); here the exact scene again, and CSL-YOLO's rectangles on the new frame. -->
+                  <Sequence name="PlanFromFaintObjects">
+                    <Perceive name="PerceiveAgain" frame="{frame}"/>
+                    <DetectStack name="DetectFaintToPlan" source="ground_truth" score_threshold="0.1" duplicate_iou="0.7" frame="{frame}" graph="{graph}"/>
+                    <DetectGrasps name="DetectGraspsAgain" source="csl_yolo" conf_threshold="0.1" frame="{frame}" grasps="{grasps}"/>
+                    <SubTree ID="PlanSecurePick" _autoremap="true"/>
+                  </Sequence>
+                </Fallback>
                 <SubTree ID="ExecuteTestedPick" _autoremap="true"/>
                 <Perceive name="PerceiveAfter" frame="{frame_after}"/>
                 <DetectStack name="DetectAfter" source="ground_truth" score_threshold="0.3" frame="{frame_after}" graph="{graph_after}"/>

@@ -30,7 +30,18 @@
             <DetectGrasps source="ground_truth" leaning="40" seeds="true" frame="{frame}" grasps="{grasps}"/>
             <Fallback>
               <Sequence>
-                <SubTree ID="PlanSecurePick" _autoremap="true"/>
+                <Fallback name="PlanOrLookAgain">
+                  <SubTree ID="PlanSecurePick" _autoremap="true"/>
+                  <!-- Nothing plans: GrRN may have missed what stands in the hand's way (pile 3,300,166: a bar's
+                       every grasp put the palm onto a third object GrRN scored 0.14, and the same round failed 24
+                       times). Look again, with the faint detections (down to 0.1, copies merged), and plan from those. -->
+                  <Sequence name="PlanFromFaintObjects">
+                    <Perceive name="PerceiveAgain" frame="{frame}"/>
+                    <DetectStack name="DetectFaintToPlan" source="grrn" score_threshold="0.1" duplicate_iou="0.7" frame="{frame}" graph="{graph}"/>
+                    <DetectGrasps name="DetectGraspsAgain" source="ground_truth" leaning="40" seeds="true" frame="{frame}" grasps="{grasps}"/>
+                    <SubTree ID="PlanSecurePick" _autoremap="true"/>
+                  </Sequence>
+                </Fallback>
                 <SubTree ID="ExecuteTestedPick" _autoremap="true"/>
                 <Perceive name="PerceiveAfter" frame="{frame_after}"/>
                 <DetectStack name="DetectAfter" source="grrn" score_threshold="0.3" frame="{frame_after}" graph="{graph_after}"/>
