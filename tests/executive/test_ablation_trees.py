@@ -4,21 +4,33 @@ look-again pass went into unstack.xml alone, and the three trees kept the older 
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
+
+from executive.bt.xmlfile import XmlElement, read_library
 
 TREES = Path(__file__).resolve().parents[2] / "trees"
 Node = tuple[str, dict[str, str]]
 
 
-def nodes(path: Path) -> list[Node]:
-    """The behaviour trees' elements in document order, as (tag, attributes). Comments are not elements, and
-    the palette (<TreeNodesModel>) is left out: it lists the nodes a file uses, so the swap changes it."""
-    root = ET.parse(path).getroot()
-    return [(e.tag, dict(e.attrib)) for part in root if part.tag != "TreeNodesModel" for e in part.iter()]
+def nodes(path: Path) -> dict[str, list[Node]]:
+    """Each behaviour tree of the file (and of what it includes), read as the executive reads it: its elements in
+    document order, as (tag, attributes). Comments and the palette (<TreeNodesModel>) are not part of it."""
+    library = read_library(str(path))
+    assert library.problems == []
+
+    def walk(element: XmlElement) -> Iterator[Node]:
+        yield element.tag, element.attrs
+        for child in element.children:
+            yield from walk(child)
+
+    return {tree_id: list(walk(tree.root)) for tree_id, tree in library.trees.items() if tree.root is not None}
+
+
+def swapped(path: Path, swap: Callable[[Node], Node]) -> dict[str, list[Node]]:
+    return {tree_id: [swap(node) for node in tree] for tree_id, tree in nodes(path).items()}
 
 
 def exact_graph(node: Node) -> Node:
@@ -52,12 +64,12 @@ SWAPS: dict[str, Callable[[Node], Node]] = {
 
 @pytest.mark.parametrize("name", sorted(SWAPS))
 def test_an_ablation_tree_is_the_learned_tree_with_its_one_swap(name):
-    expected = [SWAPS[name](node) for node in nodes(TREES / "unstack.xml")]
-    assert nodes(TREES / name) == expected
+    assert nodes(TREES / name) == swapped(TREES / "unstack.xml", SWAPS[name])
 
 
 def test_the_comparison_sees_a_changed_port(tmp_path):
     drifted = tmp_path / "unstack_exact_graph.xml"
+    (tmp_path / "pick.xml").write_text((TREES / "pick.xml").read_text())  # its <include>
     text = (TREES / "unstack_exact_graph.xml").read_text()
     drifted.write_text(text.replace('probe_height="0.012"', 'probe_height="0.008"', 1))
-    assert nodes(drifted) != [exact_graph(node) for node in nodes(TREES / "unstack.xml")]
+    assert nodes(drifted) != swapped(TREES / "unstack.xml", exact_graph)
