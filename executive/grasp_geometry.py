@@ -5,7 +5,9 @@ the top surface under the grasp; its closing axis, intersected with the horizont
 point, gives the closing direction and the opening. The points under each finger's footprint give the
 floor the finger must stay above, which sets how deep the hand may go — the same rule the twin's
 label generator uses, so a good rectangle gives a grasp that fits. The floor also covers the space each
-pad sweeps while closing, so a neighbour reaching in under the target's edge is not pinched as well.
+pad sweeps while closing, from where it comes down in to the target's side as the depth image shows it
+(`object_sides`), so a neighbour reaching in under the target's edge, or the rim of what the target lies
+on, is not pinched as well.
 
 Leaning grasps: where the top surface under the centre is flat and leans along the closing axis by
 LEAN_MIN_DEG or more (a book lying across two mugs), pads coming straight down would press on faces that
@@ -61,6 +63,12 @@ LEAN_EDGE_DEG = 45.0  # ... or, this differently, an edge between two faces (a b
 SQUARE_MIN_DEG = 2.0
 MAX_SQUARE_DEG = 45.0  # the most a tree may ask for: a closing axis is never further than this from a side
 MAX_SHIFT_M = 0.04  # the most a tree may move a centre along the pads: further is another spot than the rectangle's
+# The object's surface under the pads' band, walked out from the centre in SIDE_BIN_M bins (each its highest
+# point), ends where it steps down by more than SIDE_STEP_M from one bin to the next (the surface of what it
+# rests on, or the table, beyond its side) or SIDE_GAP_BINS bins in a row show nothing (see `object_sides`).
+SIDE_BIN_M = 0.004  # two depth pixels at 0.7 m and stride 2: every bin holds a point where the surface is seen
+SIDE_STEP_M = 0.008  # as executive.top_face's FACE_BAND_M: a ball's or a lying can's flank falls less per bin
+SIDE_GAP_BINS = 1
 BODY_CLEARANCE_M = 0.005  # the palm and the wrist stop at least this far above whatever stands under them
 BODY_SIDE_MARGIN_M = 0.005  # their footprint, this much larger all round (the approach line's tolerance)
 
@@ -439,6 +447,43 @@ def _middle_of_run(xs: np.ndarray, limit: float, gap: float = 0.004) -> float:
     return float((xs[lo] + xs[hi]) / 2)
 
 
+def object_sides(along: np.ndarray, band_z: np.ndarray, top_z: float, reach: float) -> tuple[float, float]:
+    """How far the object's surface runs from the grasp centre along the closing axis, towards − and towards +
+    (m, each at most `reach`), from the pads' band's points (`along`, their signed distance along the axis,
+    `band_z`, their height; `top_z` the centre's).
+
+    The band's points in SIDE_BIN_M bins, each bin its highest point, are walked out from the centre while
+    each bin stands no more than SIDE_STEP_M below the one before: where it steps down further, the surface
+    beyond is another one (what the object rests on, the table), and where more than SIDE_GAP_BINS bins in a
+    row hold no point the camera does not see on. A rectangle wider than its object (or one widened to fit)
+    puts its pads' ends well outside the object's side, and what lies between the side and the open pads is
+    in their way as they close. In the learned benchmark of the thirty-first and thirty-second sessions the
+    pads of a widened grasp came down beside a book, past the rim of the plate it lay on (which GrRN had not
+    seen), closed on the plate and carried both to the tray (pile 3,300,084); widened grasps were insecure
+    2.5 times as often as grasps at the rectangle's own width (11 of 372 against 6 of 511, on 200 piles)."""
+    near = np.abs(along) <= reach
+    n = int(np.ceil(reach / SIDE_BIN_M))
+    index = np.clip(np.floor(along[near] / SIDE_BIN_M).astype(int) + n, 0, 2 * n)
+    highest = np.full(2 * n + 1, -np.inf)  # bin k holds [(k - n)·bin, (k - n + 1)·bin)
+    np.maximum.at(highest, index, band_z[near])
+    sides = []
+    for step, first in ((-1, n - 1), (1, n)):
+        last, side, empty, k = top_z, 0.0, 0, first
+        while 0 <= k <= 2 * n:
+            if not np.isfinite(highest[k]):
+                empty += 1
+                if empty > SIDE_GAP_BINS:
+                    break
+            elif last - highest[k] > SIDE_STEP_M:
+                break
+            else:
+                last, empty = highest[k], 0
+                side = (k - n + 1 if step > 0 else n - k) * SIDE_BIN_M  # the bin's outer edge
+            k += step
+        sides.append(min(side, reach))
+    return sides[0], sides[1]
+
+
 def _fit(
     top: np.ndarray,
     axis: np.ndarray,
@@ -458,13 +503,14 @@ def _fit(
     how far down the object's side the pads must reach (default: the gripper's min_pad_overlap_m)."""
     floor = -np.inf
     # Under each finger, and in the space its pad sweeps while closing onto the object (from the open
-    # pad's outer face in to a few mm outside the object's side, which lies `clearance` inside the
-    # rectangle's end): a neighbour reaching in there would be pinched too, so the pads stay above it.
+    # pad's outer face in to a few mm outside the object's side): a neighbour reaching in there would be
+    # pinched too, so the pads stay above it. The side lies `clearance` inside the rectangle's end, or
+    # nearer the centre where the depth image shows the object's surface ending sooner (`object_sides`).
     inner = opening / 2 - gripper.clearance_m + SWEEP_MARGIN_M
     outer = opening / 2 + gripper.pad_thickness_m + 0.002
-    for sign in (-1.0, 1.0):
+    for sign, side in zip((-1.0, 1.0), object_sides(along, band_z, top[2], outer), strict=True):
         d = sign * along
-        under = band_z[(d >= inner) & (d <= outer)]
+        under = band_z[(d >= min(inner, side + SWEEP_MARGIN_M)) & (d <= outer)]
         if under.size:
             floor = max(floor, _obstacle_height(under))
     floor = max(floor, table_z)

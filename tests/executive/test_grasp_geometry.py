@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from executive.grasp_geometry import grasp_pose_from_rect
+from executive.grasp_geometry import grasp_pose_from_rect, object_sides
 from perception.types import GraspRect
 from robot.grasp_pose import approach_direction, closing_axis
 from robot.types import RGBDFrame
@@ -199,3 +199,35 @@ def test_a_centre_moved_off_the_top_face_is_not_tried():
     post = (0.135, -0.50, 0.008, 0.006, 0.06)
     g = grasp_pose_from_rect(_rect(short, 0.06), frame_with_boxes([short, post]), shifts_m=(0.01, 0.02))
     assert not g.ok and g.shifted_m == 0.0 and "fingers would land on something 0.058 m high" in g.reason, g.reason
+
+
+def test_object_sides_end_where_the_surface_steps_down_to_another():
+    along = np.arange(-0.05, 0.05, 0.001)
+    book_on_plate = np.where(np.abs(along) <= 0.025, 0.05, np.where(np.abs(along) <= 0.035, 0.02, 0.0))
+    lo, hi = object_sides(along, book_on_plate, 0.05, 0.045)
+    assert lo == pytest.approx(0.025, abs=0.004) and hi == pytest.approx(0.025, abs=0.004)
+    # a ball's flank falls less than SIDE_STEP_M a bin until its equator: the surface runs out to its radius
+    ball = np.sqrt(np.clip(0.03**2 - along**2, 0.0, None))
+    lo, hi = object_sides(along, ball, 0.03, 0.045)
+    assert 0.024 <= lo <= 0.032 and 0.024 <= hi <= 0.032, (lo, hi)
+    # where the camera sees nothing (beyond +12 mm here) the surface is not followed on
+    seen = along <= 0.012
+    lo, hi = object_sides(along[seen], book_on_plate[seen], 0.05, 0.045)
+    assert hi == pytest.approx(0.012, abs=0.004) and lo == pytest.approx(0.025, abs=0.004)
+    # never further than reach
+    assert object_sides(along, np.full_like(along, 0.05), 0.05, 0.03) == (0.03, 0.03)
+
+
+def test_pads_wider_than_the_object_stay_above_what_it_rests_on_between_its_side_and_them():
+    # A 50 mm book on a plate 70 mm across, under a rectangle 84 mm wide (a detector's, or one widened to fit):
+    # the open pads come down beyond the plate's rim, which lies between them and the book's sides, and
+    # would catch it as they close (pile 3,300,084). The pads stop above the plate instead.
+    plate, book = (0.10, -0.45, 0.035, 0.035, 0.02), (0.10, -0.45, 0.025, 0.06, 0.05)
+    g = grasp_pose_from_rect(_rect(book, 0.084), frame_with_boxes([plate, book]))
+    assert g.ok, g.reason
+    pads_bottom = g.center[2] - 0.012
+    assert pads_bottom >= 0.02 + 0.004 - 0.002 - 1e-6  # the floor gap over the plate, less the noise allowance
+    assert pads_bottom <= 0.05 - 0.015 + 1e-6  # still 15 mm down the book's sides
+    # the book alone: the usual depth, 20 mm under its top
+    alone = grasp_pose_from_rect(_rect(book, 0.084), frame_with_boxes([book]))
+    assert alone.ok and alone.center[2] == pytest.approx(0.05 - 0.02, abs=0.002), alone.reason
