@@ -40,6 +40,9 @@ def register(subparsers) -> None:
     p.add_argument("--max-ticks", type=int, default=DEFAULT_MAX_TICKS)
     p.add_argument("--json", action="store_true")
     p.add_argument("--out", default=None, help="directory for episodes.jsonl, results.md, plots and MCAP logs")
+    p.add_argument("--no-logs", action="store_true",
+                   help="with --out, leave out the episodes' MCAP logs (writing one makes an episode about twice "
+                        "as slow: JPEG and depth images every round)")
     p.set_defaults(func=run)
 
 
@@ -206,7 +209,7 @@ def run(args) -> int:
 
     trees = [str(check_tree(t)) for t in args.trees]
     out = writable_dir(args.out, "--out") if args.out else None
-    log_dir = str(out / "logs") if out else None
+    log_dir = str(out / "logs") if out and not args.no_logs else None
     if log_dir:
         Path(log_dir).mkdir(exist_ok=True)
     seeds = parse_seeds(args.seeds, "--seeds") if args.seeds else [args.seed + k for k in range(args.scenes)]

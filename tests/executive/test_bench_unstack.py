@@ -58,6 +58,16 @@ def test_two_scene_smoke_run(tmp_path, capsys):
     assert (out / "unstack.png").stat().st_size > 0
 
 
+def test_no_logs_writes_the_records_without_the_episodes_logs(tmp_path, capsys):
+    out = tmp_path / "out"
+    argv = ["bench", "unstack", "--scenes", "1", "--trees", ORACLE, "--objects", "2:2", "--out", str(out), "--no-logs"]
+    assert main(argv) == 0
+    records = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert [r["seed"] for r in records] == [3_000_000] and records[0]["log"] == ""
+    assert records[0]["removed"] > 0 and not (out / "logs").exists()
+    assert (out / "results.md").exists()
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
