@@ -41,8 +41,8 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true")
     p.add_argument("--out", default=None, help="directory for episodes.jsonl, results.md, plots and MCAP logs")
     p.add_argument("--no-logs", action="store_true",
-                   help="with --out, leave out the episodes' MCAP logs (writing one makes an episode about twice "
-                        "as slow: JPEG and depth images every round)")
+                   help="with --out, leave out the episodes' MCAP logs (and the disk they take: writing them made "
+                        "an episode 15-20 %% slower here)")
     p.set_defaults(func=run)
 
 
