@@ -69,6 +69,10 @@ MAX_SHIFT_M = 0.04  # the most a tree may move a centre along the pads: further 
 SIDE_BIN_M = 0.004  # two depth pixels at 0.7 m and stride 2: every bin holds a point where the surface is seen
 SIDE_STEP_M = 0.008  # as executive.top_face's FACE_BAND_M: a ball's or a lying can's flank falls less per bin
 SIDE_GAP_BINS = 1
+# Round a centre on a side face (`_raised_onto_edge`), the points this near it in plan reach its top edge; they
+# rise more than EDGE_STEP_M above the centre's depth only there (depth noise ≤ 2 mm, a 45° slope 4 mm).
+EDGE_RADIUS_M = 0.004
+EDGE_STEP_M = 0.006
 BODY_CLEARANCE_M = 0.005  # the palm and the wrist stop at least this far above whatever stands under them
 BODY_SIDE_MARGIN_M = 0.005  # their footprint, this much larger all round (the approach line's tolerance)
 
@@ -155,6 +159,25 @@ def _center_depth(frame: RGBDFrame, u: float, v: float, radius: int = 2) -> floa
     return float(np.median(good)) if good.size else 0.0
 
 
+def _raised_onto_edge(cloud: np.ndarray, top: np.ndarray) -> np.ndarray:
+    """`top` (the median depth at the centre, in the base frame) raised to the object's top edge where the
+    centre lies on a side face the camera sees: the points (at stride 2) within EDGE_RADIUS_M of it in plan
+    reach, FLOOR_RANK-th highest, more than EDGE_STEP_M above it.
+
+    A steep face seen from the side collapses in plan, so the points round the centre run from the top edge
+    down the face. On pile 3,300,099 CSL-YOLO's rectangle lay on a bar's front face; the median at its centre
+    stood 15 mm below the bar's top, and the pads, their depth measured from there, went down past the bar's
+    underside and closed on the rim of the mug under it (which the bar hid from the camera), carrying both.
+    The point keeps its place in plan: the ray through the centre meets the top's height in front of the
+    face, off the object."""
+    rel = cloud[:, :2] - top[:2]
+    z = cloud[np.einsum("ij,ij->i", rel, rel) <= EDGE_RADIUS_M**2, 2]
+    if z.size < FLOOR_RANK:
+        return top
+    high = float(np.sort(z)[-FLOOR_RANK])
+    return top if high - top[2] <= EDGE_STEP_M else np.array([top[0], top[1], high])
+
+
 def grasp_pose_from_rect(
     rect: GraspRect,
     frame: RGBDFrame,
@@ -209,6 +232,8 @@ def grasp_pose_from_rect(
     if depth <= 0:
         return GraspPose3D(False, "no depth reading at the rectangle centre")
     top = frame.T_base_camera[:3, :3] @ k.deproject(rect.cx, rect.cy, depth) + frame.T_base_camera[:3, 3]
+    cloud = points_in_base(frame) if cloud is None else cloud
+    top = _raised_onto_edge(cloud, top)
     t = np.deg2rad(rect.theta_deg)
     du, dv = np.cos(t) * rect.w / 2, np.sin(t) * rect.w / 2
     a = _ray_to_plane(frame, rect.cx - du, rect.cy - dv, top[2])
@@ -225,7 +250,6 @@ def grasp_pose_from_rect(
     face = top_face(frame, rect.cx, rect.cy) if square_deg > 0 else None
     squared = _turn_onto_box_side(face, axis, square_deg)
     axis = _rotated(axis, squared) if squared else axis
-    cloud = points_in_base(frame) if cloud is None else cloud
     rel = cloud[:, :2] - top[:2]  # every point's offset from the centre, for each closing axis tried
     # The points the hand's body can reach over, whichever way it turns: a few thousand of the cloud's ~77,000.
     m = BODY_SIDE_MARGIN_M
