@@ -1,7 +1,8 @@
 """From an image grasp rectangle to a 3-D grasp: rectangle + depth + intrinsics + camera pose.
 
 The depth frame becomes a height map of points in the base frame. The rectangle's centre pixel gives
-the top surface under the grasp; its closing axis, intersected with the horizontal plane through that
+the top surface under the grasp (where it lies on a side face the camera sees, the face's top edge:
+`raised_onto_top_edge`); its closing axis, intersected with the horizontal plane through that
 point, gives the closing direction and the opening. The points under each finger's footprint give the
 floor the finger must stay above, which sets how deep the hand may go — the same rule the twin's
 label generator uses, so a good rectangle gives a grasp that fits. The floor also covers the space each
@@ -69,7 +70,7 @@ MAX_SHIFT_M = 0.04  # the most a tree may move a centre along the pads: further 
 SIDE_BIN_M = 0.004  # two depth pixels at 0.7 m and stride 2: every bin holds a point where the surface is seen
 SIDE_STEP_M = 0.008  # as executive.top_face's FACE_BAND_M: a ball's or a lying can's flank falls less per bin
 SIDE_GAP_BINS = 1
-# Round a centre on a side face (`_raised_onto_edge`), the points this near it in plan reach its top edge; they
+# Round a centre on a side face (`raised_onto_top_edge`), the points this near it in plan reach its top edge; they
 # rise more than EDGE_STEP_M above the centre's depth only there (depth noise ≤ 2 mm, a 45° slope 4 mm).
 EDGE_RADIUS_M = 0.004
 EDGE_STEP_M = 0.006
@@ -159,7 +160,7 @@ def _center_depth(frame: RGBDFrame, u: float, v: float, radius: int = 2) -> floa
     return float(np.median(good)) if good.size else 0.0
 
 
-def _raised_onto_edge(cloud: np.ndarray, top: np.ndarray) -> np.ndarray:
+def raised_onto_top_edge(cloud: np.ndarray, top: np.ndarray) -> np.ndarray:
     """`top` (the median depth at the centre, in the base frame) raised to the object's top edge where the
     centre lies on a side face the camera sees: the points (at stride 2) within EDGE_RADIUS_M of it in plan
     reach, FLOOR_RANK-th highest, more than EDGE_STEP_M above it.
@@ -233,7 +234,7 @@ def grasp_pose_from_rect(
         return GraspPose3D(False, "no depth reading at the rectangle centre")
     top = frame.T_base_camera[:3, :3] @ k.deproject(rect.cx, rect.cy, depth) + frame.T_base_camera[:3, 3]
     cloud = points_in_base(frame) if cloud is None else cloud
-    top = _raised_onto_edge(cloud, top)
+    top = raised_onto_top_edge(cloud, top)
     t = np.deg2rad(rect.theta_deg)
     du, dv = np.cos(t) * rect.w / 2, np.sin(t) * rect.w / 2
     a = _ray_to_plane(frame, rect.cx - du, rect.cy - dv, top[2])

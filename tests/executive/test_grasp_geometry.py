@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from executive.grasp_geometry import grasp_pose_from_rect, object_sides
+from executive.grasp_geometry import grasp_pose_from_rect, object_sides, raised_onto_top_edge
 from perception.types import GraspRect
 from robot.grasp_pose import approach_direction, closing_axis
 from robot.types import RGBDFrame
@@ -231,3 +231,39 @@ def test_pads_wider_than_the_object_stay_above_what_it_rests_on_between_its_side
     # the book alone: the usual depth, 20 mm under its top
     alone = grasp_pose_from_rect(_rect(book, 0.084), frame_with_boxes([book]))
     assert alone.ok and alone.center[2] == pytest.approx(0.05 - 0.02, abs=0.002), alone.reason
+
+
+def _grid(x, y, z):
+    """Points at every combination of x and y (1-D), at height z (a scalar or a function of x)."""
+    xx, yy = (a.ravel() for a in np.meshgrid(x, y))
+    return np.column_stack([xx, yy, z(xx) if callable(z) else np.full(xx.shape, z)])
+
+
+def test_a_centre_on_a_side_face_takes_its_top_from_the_faces_top_edge():
+    # A bar's top face at 93 mm behind x = 0, its front face seen from the side in front of it (every 1 mm of
+    # height, all within 1 mm of x = 0 in plan) and the table beyond: the centre's median depth lies 14 mm down
+    # the face (pile 3,300,099: the pads, aiming from there, went past the bar onto the mug under it).
+    y = np.arange(-0.01, 0.0101, 0.002)
+    top_face = _grid(np.arange(-0.026, 0.0, 0.002), y, 0.093)
+    front_face = np.vstack([_grid(np.array([0.0005]), y, z) for z in np.arange(0.066, 0.093, 0.001)])
+    table = _grid(np.arange(0.002, 0.04, 0.002), y, 0.0)
+    cloud = np.vstack([top_face, front_face, table])
+    raised = raised_onto_top_edge(cloud, np.array([0.0005, 0.0, 0.079]))
+    assert raised[2] == pytest.approx(0.093, abs=0.001)
+    assert raised[:2] == pytest.approx([0.0005, 0.0])  # it keeps its place in plan
+
+
+@pytest.mark.parametrize("surface", ["flat and noisy", "45° slope", "beside a taller neighbour"])
+def test_a_centre_on_a_top_surface_keeps_its_depth(surface):
+    rng = np.random.default_rng(0)
+    xs, y = np.arange(-0.02, 0.0201, 0.002), np.arange(-0.01, 0.0101, 0.002)
+    if surface == "flat and noisy":  # the twin's depth noise, ±2 mm
+        cloud = _grid(xs, y, 0.05)
+        cloud[:, 2] += rng.uniform(-0.002, 0.002, len(cloud))
+    elif surface == "45° slope":
+        cloud = _grid(xs, y, lambda x: 0.05 + x)
+    else:  # a face rising to 93 mm 6 mm away: the target's own top is what the centre is on
+        cloud = np.vstack([_grid(xs[xs < 0.006], y, 0.05),
+                           np.vstack([_grid(np.array([0.006]), y, z) for z in np.arange(0.05, 0.093, 0.001)])])
+    top = np.array([0.0, 0.0, 0.05])
+    assert raised_onto_top_edge(cloud, top)[2] == pytest.approx(0.05)
