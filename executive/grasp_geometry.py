@@ -162,8 +162,8 @@ def _center_depth(frame: RGBDFrame, u: float, v: float, radius: int = 2) -> floa
 
 def raised_onto_top_edge(cloud: np.ndarray, top: np.ndarray) -> np.ndarray:
     """`top` (the median depth at the centre, in the base frame) raised to the object's top edge where the
-    centre lies on a side face the camera sees: the points (at stride 2) within EDGE_RADIUS_M of it in plan
-    reach, FLOOR_RANK-th highest, more than EDGE_STEP_M above it.
+    centre lies on a side face the camera sees: the `cloud` points (base frame; points_in_base's stride 2) within
+    EDGE_RADIUS_M of it in plan reach, FLOOR_RANK-th highest, more than EDGE_STEP_M above it.
 
     A steep face seen from the side collapses in plan, so the points round the centre run from the top edge
     down the face. On pile 3,300,099 CSL-YOLO's rectangle lay on a bar's front face; the median at its centre
