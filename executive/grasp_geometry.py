@@ -232,9 +232,9 @@ def grasp_pose_from_rect(
     depth = _center_depth(frame, rect.cx, rect.cy)
     if depth <= 0:
         return GraspPose3D(False, "no depth reading at the rectangle centre")
-    top = frame.T_base_camera[:3, :3] @ k.deproject(rect.cx, rect.cy, depth) + frame.T_base_camera[:3, 3]
+    seen = frame.T_base_camera[:3, :3] @ k.deproject(rect.cx, rect.cy, depth) + frame.T_base_camera[:3, 3]
     cloud = points_in_base(frame) if cloud is None else cloud
-    top = raised_onto_top_edge(cloud, top)
+    top = raised_onto_top_edge(cloud, seen)
     t = np.deg2rad(rect.theta_deg)
     du, dv = np.cos(t) * rect.w / 2, np.sin(t) * rect.w / 2
     a = _ray_to_plane(frame, rect.cx - du, rect.cy - dv, top[2])
@@ -277,7 +277,7 @@ def grasp_pose_from_rect(
         first = _turned(face, top, axis, patch, first, rel, cloud, near_rel, near_z, gripper, shallow, turns_deg,
                         lean_max_deg)
     if not first.ok and shifts_m:
-        first = _shifted(rect, frame, top, axis, first, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg,
+        first = _shifted(rect, frame, seen, axis, first, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg,
                          shifts_m, square_deg)
     if squared and first.ok and not first.squared_deg:
         return replace(first, reason=f"closing axis squared to the box's side by {squared:+.0f}°, {first.reason}",
@@ -300,9 +300,13 @@ def _turn_onto_box_side(face: TopFace | None, axis: np.ndarray, square_deg: floa
     return turn if SQUARE_MIN_DEG <= abs(turn) <= square_deg else 0.0
 
 
-def _shifted(rect, frame, top, axis, first: GraspPose3D, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg,
+def _shifted(rect, frame, seen, axis, first: GraspPose3D, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg,
              shifts_m, square_deg) -> GraspPose3D:
-    """grasp_pose_from_rect at centres moved along the pads by shifts_m either way (see there), on the top face."""
+    """grasp_pose_from_rect at centres moved along the pads by shifts_m either way (see there), on the top face.
+
+    The moved centres are projected from `seen`, the surface point the rectangle's centre pixel sees, not from
+    the top raised onto a side face's edge: a point raised above the surface projects to a pixel moved by the
+    raise's perspective shift (up to ~10 mm at the twin camera's angle), not d along the pads."""
     face = top_face_mask(frame, rect.cx, rect.cy)
     if face is None:
         return first
@@ -311,7 +315,7 @@ def _shifted(rect, frame, top, axis, first: GraspPose3D, cloud, gripper, shallow
     t = frame.T_base_camera
     for d in shifts_m:
         for sign in (1.0, -1.0):
-            u, v = frame.intrinsics.project(t[:3, :3].T @ (top + sign * d * side - t[:3, 3]))
+            u, v = frame.intrinsics.project(t[:3, :3].T @ (seen + sign * d * side - t[:3, 3]))
             ui, vi = int(round(u)), int(round(v))
             if not (0 <= ui < w and 0 <= vi < h and face[vi, ui]):
                 continue  # off the object's top face

@@ -267,3 +267,31 @@ def test_a_centre_on_a_top_surface_keeps_its_depth(surface):
                            np.vstack([_grid(np.array([0.006]), y, z) for z in np.arange(0.05, 0.093, 0.001)])])
     top = np.array([0.0, 0.0, 0.05])
     assert raised_onto_top_edge(cloud, top)[2] == pytest.approx(0.05)
+
+
+def test_centres_moved_along_the_pads_are_measured_from_the_surface_the_centre_sees(monkeypatch):
+    # The post setup above, with a few cloud points 10 mm above the box's top right at the centre, as a side
+    # face's top edge would be: the top is raised onto them, and the pads still land on the post. The centres
+    # then tried further along the pads must be the same pixels as without the raise: projected from a point
+    # raised above the surface, they would move along the closing axis by the raise's perspective shift.
+    import executive.grasp_geometry as geometry
+    from executive.depth_points import points_in_base
+
+    post = (0.135, -0.50, 0.008, 0.006, 0.06)
+    frame = frame_with_boxes([_LONG_BOX, post])
+    rect = _rect(_LONG_BOX, 0.06)
+    edge = _grid(np.array([0.099, 0.101]), np.array([-0.501, -0.499]), 0.05)
+    tried: dict[str, list[tuple[float, float]]] = {"plain": [], "raised": []}
+    inner = geometry.grasp_pose_from_rect
+    for case, cloud in (("plain", points_in_base(frame)), ("raised", np.vstack([points_in_base(frame), edge]))):
+        def record(moved, *args, _case=case, **kwargs):
+            tried[_case].append((moved.cx, moved.cy))
+            return inner(moved, *args, **kwargs)
+
+        monkeypatch.setattr(geometry, "grasp_pose_from_rect", record)
+        raised = raised_onto_top_edge(cloud, np.array([0.10, -0.50, 0.04]))[2]
+        assert raised == pytest.approx(0.05 if case == "raised" else 0.04, abs=1e-4)
+        g = inner(rect, frame, cloud=cloud, turns_deg=_TURNS, shifts_m=(0.01, 0.02))
+        assert g.ok and g.shifted_m == 0.02, g.reason
+    assert len(tried["raised"]) == len(tried["plain"]) == 3  # +10, −10 and +20 mm
+    assert np.allclose(tried["raised"], tried["plain"], atol=0.01), tried
