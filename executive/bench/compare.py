@@ -5,7 +5,8 @@ or more trees per run (a tree's runs on other piles are merged into one), and co
 the first one found (the baseline; `--baseline` picks another) on the piles both ran: per tree, 95 %
 intervals of the insecure-pick rate and the cleared rate with whole piles resampled; per pair, the
 difference in insecure picks pile by pile, its interval, and exact sign tests (insecure picks; piles
-cleared by one tree only). No episode is run. With --plot FILE.png, each tree's cleared rate and insecure
+cleared by one tree only), and the packages, where the two runs' records name different versions (a pile
+can run differently for that alone). No episode is run. With --plot FILE.png, each tree's cleared rate and insecure
 picks against the pile size too.
 """
 
@@ -151,7 +152,22 @@ def paired(baseline: dict[int, dict], tree: dict[int, dict], labels: tuple[str, 
         "cleared_only_by_tree": only_tree,
         "cleared_only_by_baseline": only_base,
         "cleared_sign_test_p": sign_test_p(only_tree, only_base),
+        "environment_differences": environment_differences([baseline[s] for s in seeds], [tree[s] for s in seeds]),
     }
+
+
+def environment_differences(baseline: list[dict], tree: list[dict]) -> dict[str, list[str]]:
+    """{"python" or "package.NAME": [baseline's versions, tree's versions]} where the two sets of records ran under
+    different ones (each side's distinct values, joined by " / "); records from before the thirty-fifth session name
+    none ("unrecorded"). The git revision is left out: a new tree or commit is what a comparison is for."""
+    def versions(records: list[dict]) -> dict[str, str]:
+        keys = {k for r in records for k in r.get("environment", {}) if k == "python" or k.startswith("package.")}
+        return {k: " / ".join(sorted({str(r.get("environment", {}).get(k, "unrecorded")) for r in records}))
+                for k in keys}
+
+    a, b = versions(baseline), versions(tree)
+    return {k: [a.get(k, "unrecorded"), b.get(k, "unrecorded")] for k in sorted(set(a) | set(b))
+            if a.get(k, "unrecorded") != b.get(k, "unrecorded")}
 
 
 def compare(paths: list[str], seed: int = 0, baseline: str = "") -> dict:
@@ -202,5 +218,9 @@ def run(args) -> int:
             f"(sign test p = {p['insecure_sign_test_p']:.2f}); cleared by it only {p['cleared_only_by_tree']}, "
             f"by the baseline only {p['cleared_only_by_baseline']} (p = {p['cleared_sign_test_p']:.2f})"
         )
+        if p["environment_differences"]:
+            changed = "; ".join(f"{k.removeprefix('package.')} {a} → {b}" for k, (a, b) in
+                                p["environment_differences"].items())
+            print(f"  note: the two ran under other versions ({changed}): piles can differ for that alone")
     print("(95 % intervals with whole piles resampled; the differences are tree minus baseline)")
     return 0

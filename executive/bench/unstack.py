@@ -225,8 +225,14 @@ def run(args) -> int:
             pool.close()
             pool.join()
     bar.close()
+    # Every record says what it ran on: the same seed and commit run differently under other package versions
+    # (the thirty-fifth session's fresh install, with another OpenCV and NumPy, changed 145 of 200 piles).
+    from executive.runlog.writer import collect_environment_metadata
+
+    environment = collect_environment_metadata()
     for r in records:
         r["secure_order_exists"] = secure[r["seed"]]
+        r["environment"] = environment
     records.sort(key=lambda r: (trees.index(r["tree"]), r["seed"]))
     result = {
         "trees": {t: aggregate([r for r in records if r["tree"] == t]) for t in trees},
@@ -234,6 +240,7 @@ def run(args) -> int:
         "seed": seeds[0],
         "objects": list(objects),
         **({"seeds": seeds} if args.seeds else {}),
+        "environment": environment,
     }
     if out:
         from executive.bench.unstack_report import write_report

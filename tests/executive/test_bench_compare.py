@@ -159,3 +159,20 @@ def test_a_missing_run_and_a_single_tree_are_refused(tmp_path, capsys):
     only = _write(tmp_path / "only", [_record("a.xml", 0, 0)])
     assert main(["bench", "compare", only]) == 2
     assert "one tree only (a.xml); compare needs two" in capsys.readouterr().err
+
+
+def test_runs_under_other_package_versions_are_named(tmp_path, capsys):
+    def under(numpy: str | None, record: dict) -> dict:
+        env = {"python": "3.11.2", "package.opencv-python-headless": "5.1.0.95", "git_revision": numpy or "x"}
+        return {**record, "environment": {**env, "package.numpy": numpy}} if numpy else record
+
+    a = _write(tmp_path / "a", [under("2.4.6", _record("base.xml", s, 0)) for s in range(4)])
+    b = _write(tmp_path / "b", [under("2.4.6", _record("new.xml", s, 0)) for s in range(4)])
+    c = _write(tmp_path / "c", [under("1.26.4", _record("other.xml", s, 0)) for s in range(4)])
+    d = _write(tmp_path / "d", [_record("old.xml", s, 0) for s in range(4)])  # from before records named it
+    pairs = {p["tree"]: p["environment_differences"] for p in _compare(capsys, a, b, c, d)["pairs"]}
+    assert pairs["new.xml"] == {}  # the git revision differs, which is what a comparison is for
+    assert pairs["other.xml"] == {"package.numpy": ["2.4.6", "1.26.4"]}
+    assert pairs["old.xml"]["package.numpy"] == ["2.4.6", "unrecorded"] and "python" in pairs["old.xml"]
+    assert main(["bench", "compare", a, c]) == 0
+    assert "note: the two ran under other versions (numpy 2.4.6 → 1.26.4)" in capsys.readouterr().out

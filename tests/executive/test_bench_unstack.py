@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from executive.cli import main
@@ -28,6 +29,9 @@ def test_two_scene_smoke_run(tmp_path, capsys):
     records = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert [r["seed"] for r in records] == [3_000_000, 3_000_001]
     assert all(isinstance(r["secure_order_exists"], bool) for r in records)
+    # each record names what it ran on, as the run's log does
+    assert all(r["environment"]["package.numpy"] == np.__version__ for r in records)
+    assert result["environment"] == records[0]["environment"] and "git_revision" in result["environment"]
     assert a["piles_without_secure_order"] == sum(not r["secure_order_exists"] for r in records)
     assert sorted(p.name for p in (out / "logs").iterdir()) == [
         "unstack_oracle-3000000.mcap", "unstack_oracle-3000001.mcap"]
