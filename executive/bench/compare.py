@@ -5,9 +5,9 @@ or more trees per run (a tree's runs on other piles are merged into one), and co
 the first one found (the baseline; `--baseline` picks another) on the piles both ran: per tree, 95 %
 intervals of the insecure-pick rate and the cleared rate with whole piles resampled; per pair, the
 difference in insecure picks pile by pile, its interval, and exact sign tests (insecure picks; piles
-cleared by one tree only), and the packages, where the two runs' records name different versions (a pile
-can run differently for that alone). No episode is run. With --plot FILE.png, each tree's cleared rate and insecure
-picks against the pile size too.
+cleared by one tree only), and the packages and processor, where the two runs' records name different
+ones (a pile can run differently for that alone). No episode is run. With --plot FILE.png, each tree's
+cleared rate and insecure picks against the pile size too.
 """
 
 from __future__ import annotations
@@ -157,11 +157,12 @@ def paired(baseline: dict[int, dict], tree: dict[int, dict], labels: tuple[str, 
 
 
 def environment_differences(baseline: list[dict], tree: list[dict]) -> dict[str, list[str]]:
-    """{"python" or "package.NAME": [baseline's versions, tree's versions]} where the two sets of records ran under
-    different ones (each side's distinct values, joined by " / "); records from before the thirty-fifth session name
-    none ("unrecorded"). The git revision is left out: a new tree or commit is what a comparison is for."""
+    """{"python", "cpu" or "package.NAME": [baseline's, tree's]} where the two sets of records ran under different
+    ones (each side's distinct values, joined by " / "); records from before the thirty-fifth session name none
+    ("unrecorded"). The git revision is left out: a new tree or commit is what a comparison is for."""
     def versions(records: list[dict]) -> dict[str, str]:
-        keys = {k for r in records for k in r.get("environment", {}) if k == "python" or k.startswith("package.")}
+        keys = {k for r in records for k in r.get("environment", {})
+                if k in ("python", "cpu") or k.startswith("package.")}
         return {k: " / ".join(sorted({str(r.get("environment", {}).get(k, "unrecorded")) for r in records}))
                 for k in keys}
 

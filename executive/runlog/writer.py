@@ -86,10 +86,22 @@ def _git(args: list[str], cwd: Path) -> str | None:
     return out.stdout.strip()
 
 
+def _cpu_model() -> str:
+    """The processor's model name (Linux's /proc/cpuinfo; else what `platform` says): floating-point results, and
+    so a seeded run's decisions, can differ from one processor to another under the same packages."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
 def collect_environment_metadata() -> dict[str, str]:
-    """Python, platform, package versions ("absent" when not installed) and the git revision
+    """Python, platform, processor, package versions ("absent" when not installed) and the git revision
     of this checkout ("unknown" outside git; `git_dirty` says whether tracked files changed)."""
-    out = {"python": sys.version.split()[0], "platform": platform.platform()}
+    out = {"python": sys.version.split()[0], "platform": platform.platform(), "cpu": _cpu_model()}
     for name in _PACKAGES:
         try:
             out[f"package.{name}"] = importlib.metadata.version(name)
