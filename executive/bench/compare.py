@@ -189,6 +189,16 @@ def compare_series(series: dict[str, dict[int, dict]], seed: int = 0, baseline: 
     }
 
 
+def _environment_note(pair: dict) -> str:
+    """What the pair's records say about the packages and processor they ran under, when they differ."""
+    differences = pair["environment_differences"]
+    for side, name in ((0, pair["baseline"]), (1, pair["tree"])):
+        if differences and all(values[side] == "unrecorded" for values in differences.values()):
+            return f"{name}'s records name no packages or processor (recorded since the thirty-fifth session)"
+    changed = "; ".join(f"{k.removeprefix('package.')} {a} → {b}" for k, (a, b) in differences.items())
+    return f"the two ran under other versions ({changed})" if changed else ""
+
+
 def _interval(ci: tuple[float, float], percent: bool = True) -> str:
     return f"{ci[0]:.1%} – {ci[1]:.1%}" if percent else f"{ci[0]:+.0f} … {ci[1]:+.0f}"
 
@@ -219,9 +229,7 @@ def run(args) -> int:
             f"(sign test p = {p['insecure_sign_test_p']:.2f}); cleared by it only {p['cleared_only_by_tree']}, "
             f"by the baseline only {p['cleared_only_by_baseline']} (p = {p['cleared_sign_test_p']:.2f})"
         )
-        if p["environment_differences"]:
-            changed = "; ".join(f"{k.removeprefix('package.')} {a} → {b}" for k, (a, b) in
-                                p["environment_differences"].items())
-            print(f"  note: the two ran under other versions ({changed}): piles can differ for that alone")
+        if note := _environment_note(p):
+            print(f"  note: {note}: piles can differ for that alone")
     print("(95 % intervals with whole piles resampled; the differences are tree minus baseline)")
     return 0

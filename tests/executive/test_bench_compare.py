@@ -176,3 +176,5 @@ def test_runs_under_other_package_versions_are_named(tmp_path, capsys):
     assert pairs["old.xml"]["package.numpy"] == ["2.4.6", "unrecorded"] and "python" in pairs["old.xml"]
     assert main(["bench", "compare", a, c]) == 0
     assert "note: the two ran under other versions (numpy 2.4.6 → 1.26.4)" in capsys.readouterr().out
+    assert main(["bench", "compare", d, a]) == 0
+    assert "note: old.xml's records name no packages or processor" in capsys.readouterr().out
