@@ -86,7 +86,7 @@
     <Fallback name="AsDetectedFirst">
       <RetryUntilSuccessful name="NextTargetAsDetected" num_attempts="6">
         <Sequence>
-          <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35" prefer="height" rise="0.02" deadlock="highest" tried="{tried_targets_plain}"/>
+          <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.25" prefer="height" rise="0.02" deadlock="highest" tried="{tried_targets_plain}"/>
           <RetryUntilSuccessful name="NextGraspAsDetected" num_attempts="3">
             <Sequence>
               <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true" tried="{tried_grasps_plain}"/>
@@ -98,7 +98,7 @@
       </RetryUntilSuccessful>
       <RetryUntilSuccessful name="NextTarget" num_attempts="6">
         <Sequence>
-          <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35" prefer="height" rise="0.02" deadlock="highest"/>
+          <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.25" prefer="height" rise="0.02" deadlock="highest"/>
           <RetryUntilSuccessful name="NextGrasp" num_attempts="3">
             <Sequence>
               <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true"/>
@@ -110,7 +110,7 @@
       </RetryUntilSuccessful>
       <RetryUntilSuccessful name="NextTargetShifted" num_attempts="6">
         <Sequence>
-          <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.35" prefer="height" rise="0.02" deadlock="highest" tried="{tried_targets_shifted}"/>
+          <SelectTarget graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.25" prefer="height" rise="0.02" deadlock="highest" tried="{tried_targets_shifted}"/>
           <RetryUntilSuccessful name="NextGraspShifted" num_attempts="3">
             <Sequence>
               <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true" tried="{tried_grasps_shifted}"/>

@@ -225,8 +225,8 @@ def run(args) -> int:
             pool.close()
             pool.join()
     bar.close()
-    # Every record says what it ran on: the same seed and commit run differently under other package versions
-    # (the thirty-fifth session's fresh install, with another OpenCV and NumPy, changed 145 of 200 piles).
+    # Every record says what it ran on: the same seed and commit can run differently on another machine (the
+    # thirty-fourth and thirty-fifth sessions' machines ran 145 of the 200 benchmark piles differently at one commit).
     from executive.runlog.writer import collect_environment_metadata
 
     environment = collect_environment_metadata()
