@@ -162,13 +162,13 @@ def test_a_missing_run_and_a_single_tree_are_refused(tmp_path, capsys):
 
 
 def test_runs_under_other_package_versions_are_named(tmp_path, capsys):
-    def under(numpy: str | None, record: dict) -> dict:
-        env = {"python": "3.11.2", "package.opencv-python-headless": "5.1.0.95", "git_revision": numpy or "x"}
-        return {**record, "environment": {**env, "package.numpy": numpy}} if numpy else record
+    def under(numpy: str, revision: str, record: dict) -> dict:
+        env = {"python": "3.11.2", "package.opencv-python-headless": "5.1.0.95", "git_revision": revision}
+        return {**record, "environment": {**env, "package.numpy": numpy}}
 
-    a = _write(tmp_path / "a", [under("2.4.6", _record("base.xml", s, 0)) for s in range(4)])
-    b = _write(tmp_path / "b", [under("2.4.6", _record("new.xml", s, 0)) for s in range(4)])
-    c = _write(tmp_path / "c", [under("1.26.4", _record("other.xml", s, 0)) for s in range(4)])
+    a = _write(tmp_path / "a", [under("2.4.6", "aaa", _record("base.xml", s, 0)) for s in range(4)])
+    b = _write(tmp_path / "b", [under("2.4.6", "bbb", _record("new.xml", s, 0)) for s in range(4)])
+    c = _write(tmp_path / "c", [under("1.26.4", "aaa", _record("other.xml", s, 0)) for s in range(4)])
     d = _write(tmp_path / "d", [_record("old.xml", s, 0) for s in range(4)])  # from before records named it
     pairs = {p["tree"]: p["environment_differences"] for p in _compare(capsys, a, b, c, d)["pairs"]}
     assert pairs["new.xml"] == {}  # the git revision differs, which is what a comparison is for
