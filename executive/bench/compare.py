@@ -22,6 +22,7 @@ from executive.errors import UsageError
 RECORDS = "episodes.jsonl"
 FIELDS = ("tree", "seed", "objects", "cleared", "picks", "insecure_picks")
 COUNTS = ("seed", "objects", "picks", "insecure_picks")
+UNRECORDED = "unrecorded"  # what records from before the thirty-fifth session say of their environment
 
 
 def register(subparsers) -> None:
@@ -156,19 +157,20 @@ def paired(baseline: dict[int, dict], tree: dict[int, dict], labels: tuple[str, 
     }
 
 
+def _versions(records: list[dict]) -> dict[str, str]:
+    """Each "python", "cpu" and "package.NAME" the records name, with their distinct values joined by " / "."""
+    envs = [r.get("environment", {}) for r in records]
+    keys = {k for env in envs for k in env if k in ("python", "cpu") or k.startswith("package.")}
+    return {k: " / ".join(sorted({str(env.get(k, UNRECORDED)) for env in envs})) for k in keys}
+
+
 def environment_differences(baseline: list[dict], tree: list[dict]) -> dict[str, list[str]]:
     """{"python", "cpu" or "package.NAME": [baseline's, tree's]} where the two sets of records ran under different
-    ones (each side's distinct values, joined by " / "); records from before the thirty-fifth session name none
-    ("unrecorded"). The git revision is left out: a new tree or commit is what a comparison is for."""
-    def versions(records: list[dict]) -> dict[str, str]:
-        keys = {k for r in records for k in r.get("environment", {})
-                if k in ("python", "cpu") or k.startswith("package.")}
-        return {k: " / ".join(sorted({str(r.get("environment", {}).get(k, "unrecorded")) for r in records}))
-                for k in keys}
-
-    a, b = versions(baseline), versions(tree)
-    return {k: [a.get(k, "unrecorded"), b.get(k, "unrecorded")] for k in sorted(set(a) | set(b))
-            if a.get(k, "unrecorded") != b.get(k, "unrecorded")}
+    ones; records from before the thirty-fifth session name none (UNRECORDED). The git revision is left out: a new
+    tree or commit is what a comparison is for."""
+    a, b = _versions(baseline), _versions(tree)
+    pairs = {k: [a.get(k, UNRECORDED), b.get(k, UNRECORDED)] for k in sorted(set(a) | set(b))}
+    return {k: v for k, v in pairs.items() if v[0] != v[1]}
 
 
 def compare(paths: list[str], seed: int = 0, baseline: str = "") -> dict:
@@ -193,7 +195,7 @@ def _environment_note(pair: dict) -> str:
     """What the pair's records say about the packages and processor they ran under, when they differ."""
     differences = pair["environment_differences"]
     for side, name in ((0, pair["baseline"]), (1, pair["tree"])):
-        if differences and all(values[side] == "unrecorded" for values in differences.values()):
+        if differences and all(values[side] == UNRECORDED for values in differences.values()):
             return f"{name}'s records name no packages or processor (recorded since the thirty-fifth session)"
     changed = "; ".join(f"{k.removeprefix('package.')} {a} → {b}" for k, (a, b) in differences.items())
     return f"the two ran under other versions ({changed})" if changed else ""
