@@ -8,6 +8,7 @@ real RealSense frame uses. Depth is z-depth along the optical axis in metres, al
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from functools import lru_cache
 
 import numpy as np
 import pybullet as pb
@@ -28,18 +29,10 @@ class CameraModel:
     depth_noise_m: float = 0.0  # std of additive Gaussian depth noise (domain randomisation)
 
     def T_base_camera(self) -> np.ndarray:
-        """Camera pose in the base frame; camera axes x right, y down, z forward (OpenCV)."""
-        eye, target = np.asarray(self.eye, float), np.asarray(self.target, float)
-        z = target - eye
-        z /= np.linalg.norm(z)
-        x = np.cross(z, [0.0, 0.0, 1.0])
-        if np.linalg.norm(x) < 1e-6:  # looking straight down: image x along base x
-            x = np.array([1.0, 0.0, 0.0])
-        x /= np.linalg.norm(x)
-        y = np.cross(z, x)
-        t = np.eye(4)
-        t[:3, 0], t[:3, 1], t[:3, 2], t[:3, 3] = x, y, z, eye
-        return t
+        """Camera pose in the base frame; camera axes x right, y down, z forward (OpenCV). A copy: the
+        caller may change it."""
+        eye, target = tuple(float(v) for v in self.eye), tuple(float(v) for v in self.target)
+        return _look_at(eye, target).copy()
 
     def view_matrix(self) -> list[float]:
         t = self.T_base_camera()
@@ -89,6 +82,25 @@ class Render:
     depth_m: np.ndarray  # (H, W) float32
     segmentation: np.ndarray  # (H, W) int32 body id, −1 = nothing
     extra: dict = field(default_factory=dict)
+
+
+@lru_cache(maxsize=64)
+def _look_at(eye: tuple[float, float, float], target: tuple[float, float, float]) -> np.ndarray:
+    """The pose of a camera at eye looking at target, image x level (see CameraModel.T_base_camera). Cached:
+    the run loop logs the camera's pose every tick, and working it out took about 70 µs of a tick's 0.3-0.4 ms of
+    logging."""
+    eye_v = np.asarray(eye)
+    z = np.asarray(target) - eye_v
+    z /= np.linalg.norm(z)
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    if np.linalg.norm(x) < 1e-6:  # looking straight down: image x along base x
+        x = np.array([1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    t = np.eye(4)
+    t[:3, 0], t[:3, 1], t[:3, 2], t[:3, 3] = x, y, z, eye_v
+    t.setflags(write=False)
+    return t
 
 
 def render(client: int, camera: CameraModel, lighting: Lighting, rng: np.random.Generator | None = None) -> Render:

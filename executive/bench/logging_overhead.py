@@ -14,6 +14,10 @@ def register(subparsers) -> None:
     p.add_argument("--seeds", type=int, default=2, help="episodes (seeds from --seed)")
     p.add_argument("--seed", type=int, default=3_200_000)
     p.add_argument("--objects", type=int, default=3)
+    p.add_argument(
+        "--repeats", type=int, default=3,
+        help="runs of each episode with and without the log, taken in turns; the fastest of each counts",
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
@@ -23,17 +27,25 @@ def run(args) -> int:
     from executive.twin_run import run_twin_episode
 
     positive(args.seeds, "--seeds")
+    positive(args.repeats, "--repeats")
     tree = TREES / "unstack_oracle.xml"
+    objects = (args.objects, args.objects)
     with_log = without = 0.0
     size = removed = 0
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.seeds):
             seed = args.seed + k
-            a = run_twin_episode(tree, seed, (args.objects, args.objects), write_log=False)
             path = Path(tmp) / f"{seed}.mcap"
-            b = run_twin_episode(tree, seed, (args.objects, args.objects), log_path=path)
-            without += a.wall_s
-            with_log += b.wall_s
+            # The same episode, with and without its log in turns: this machine's speed drifts by tens of
+            # per cent over seconds, and the fastest of a few runs is the one least disturbed by that drift.
+            fastest_without = fastest_with = float("inf")
+            for _ in range(args.repeats):
+                a = run_twin_episode(tree, seed, objects, write_log=False)
+                b = run_twin_episode(tree, seed, objects, log_path=path)
+                fastest_without = min(fastest_without, a.wall_s)
+                fastest_with = min(fastest_with, b.wall_s)
+            without += fastest_without
+            with_log += fastest_with
             size += path.stat().st_size
             removed += b.removed
     result = {
@@ -42,6 +54,7 @@ def run(args) -> int:
         "wall_s_with_log": round(with_log, 2),
         "wall_s_without_log": round(without, 2),
         "episodes": args.seeds,
+        "repeats": args.repeats,
     }
     print(json.dumps(result) if args.json else result)
     return 0
