@@ -1,10 +1,15 @@
-"""`executive bench logging`: the cost of the MCAP log on a twin run (same seed with and without it)."""
+"""`executive bench logging`: the cost of the MCAP log on a twin run (same seed with and without it).
+
+Two measures: the wall-time overhead against the twin, which ticks far faster than real time, and the log's own cost
+per tick, which is what the log adds to a real tick (50 ms at the runs' 20 Hz)."""
 
 from __future__ import annotations
 
 import json
 import tempfile
 from pathlib import Path
+
+import numpy as np
 
 TREES = Path(__file__).resolve().parents[2] / "trees"
 
@@ -32,6 +37,7 @@ def run(args) -> int:
     objects = (args.objects, args.objects)
     with_log = without = 0.0
     size = removed = 0
+    log_ms: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.seeds):
             seed = args.seed + k
@@ -41,7 +47,8 @@ def run(args) -> int:
             fastest_without = fastest_with = float("inf")
             for _ in range(args.repeats):
                 a = run_twin_episode(tree, seed, objects, write_log=False)
-                b = run_twin_episode(tree, seed, objects, log_path=path)
+                b, timings = run_twin_episode(tree, seed, objects, log_path=path, return_timings=True)
+                log_ms.extend(timings["log_ms"])
                 fastest_without = min(fastest_without, a.wall_s)
                 fastest_with = min(fastest_with, b.wall_s)
             without += fastest_without
@@ -53,6 +60,8 @@ def run(args) -> int:
         "mb_per_object": round(size / 1e6 / max(1, removed), 3),
         "wall_s_with_log": round(with_log, 2),
         "wall_s_without_log": round(without, 2),
+        "log_ms_per_tick": {"median": round(float(np.median(log_ms)), 4),
+                            "p95": round(float(np.percentile(log_ms, 95)), 4)},
         "episodes": args.seeds,
         "repeats": args.repeats,
     }

@@ -20,6 +20,7 @@ def test_tiny_run_measures_a_real_log(capsys):
     assert result["wall_s_with_log"] > 0 and result["wall_s_without_log"] > 0
     # Depth is logged as exact 32-bit metres: a removed object costs megabytes, not bytes.
     assert 0.1 < result["mb_per_object"] < 20
+    assert 0 < result["log_ms_per_tick"]["median"] <= result["log_ms_per_tick"]["p95"]
 
 
 def test_each_episode_runs_in_turns_and_the_fastest_of_each_counts(monkeypatch, capsys):
@@ -27,12 +28,14 @@ def test_each_episode_runs_in_turns_and_the_fastest_of_each_counts(monkeypatch, 
     # Seed 7's runs without the log take 4, 2, 3 s and with it 5, 6, 2.5 s: the fastest are 2 and 2.5.
     walls = {(7, False): [4.0, 2.0, 3.0], (7, True): [5.0, 6.0, 2.5]}
 
-    def fake_episode(tree, seed, objects, write_log=True, log_path=None):
+    def fake_episode(tree, seed, objects, write_log=True, log_path=None, return_timings=False):
         logged = log_path is not None and write_log
         calls.append((seed, logged))
+        summary = SimpleNamespace(wall_s=walls[(seed, logged)].pop(0), removed=2)
         if logged:
             Path(log_path).write_bytes(b"x" * 3_000_000)
-        return SimpleNamespace(wall_s=walls[(seed, logged)].pop(0), removed=2)
+        # Each logged run's ticks cost 0.1, 0.2 … 1.0 ms to log; pooled over the three runs the median is 0.55.
+        return (summary, {"log_ms": [0.1 * k for k in range(1, 11)]}) if return_timings else summary
 
     monkeypatch.setattr("executive.twin_run.run_twin_episode", fake_episode)
     rc = main(["bench", "logging", "--seeds", "1", "--seed", "7", "--repeats", "3", "--json"])
@@ -42,6 +45,8 @@ def test_each_episode_runs_in_turns_and_the_fastest_of_each_counts(monkeypatch, 
     assert result["wall_s_without_log"] == 2.0 and result["wall_s_with_log"] == 2.5
     assert result["overhead_pct"] == 25.0
     assert result["mb_per_object"] == 1.5
+    assert result["log_ms_per_tick"]["median"] == 0.55
+    assert 0.9 <= result["log_ms_per_tick"]["p95"] <= 1.0
 
 
 @pytest.mark.parametrize("option", ["--repeats", "--seeds"])
