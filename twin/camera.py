@@ -87,8 +87,8 @@ class Render:
 @lru_cache(maxsize=64)
 def _look_at(eye: tuple[float, float, float], target: tuple[float, float, float]) -> np.ndarray:
     """The pose of a camera at eye looking at target, image x level (see CameraModel.T_base_camera). Cached:
-    the run loop logs the camera's pose every tick, and working it out took about 70 µs of a tick's 0.3-0.4 ms of
-    logging."""
+    the run loop logs the camera's pose every tick, and working it out took about 38 µs (1 µs cached) of a tick's
+    0.2 ms median log write."""
     eye_v = np.asarray(eye)
     z = np.asarray(target) - eye_v
     z /= np.linalg.norm(z)

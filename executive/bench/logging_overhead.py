@@ -9,8 +9,6 @@ import json
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 TREES = Path(__file__).resolve().parents[2] / "trees"
 
 
@@ -28,6 +26,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from executive.bench.stats import summary_ms
     from executive.commands.options import positive
     from executive.twin_run import run_twin_episode
 
@@ -60,8 +59,7 @@ def run(args) -> int:
         "mb_per_object": round(size / 1e6 / max(1, removed), 3),
         "wall_s_with_log": round(with_log, 2),
         "wall_s_without_log": round(without, 2),
-        "log_ms_per_tick": {"median": round(float(np.median(log_ms)), 4),
-                            "p95": round(float(np.percentile(log_ms, 95)), 4)},
+        "log_ms_per_tick": summary_ms(log_ms),
         "episodes": args.seeds,
         "repeats": args.repeats,
     }
