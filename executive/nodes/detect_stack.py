@@ -8,7 +8,9 @@ from py_trees.common import Status
 
 from executive.bt import InputPort, Node, OutputPort
 from executive.context import DEFAULT_GRRN_WEIGHTS, SetupError
+from executive.nodes.select_target import object_heights
 from perception.duplicates import merge_duplicates
+from perception.faint_on_top import faint_on_top, subgraph
 from perception.types import StackGraph
 from robot.types import RGBDFrame
 
@@ -19,7 +21,9 @@ class DetectStack(Node):
     ID = "DetectStack"
     DESCRIPTION = (
         "Detect the objects and predict who rests on whom. source=grrn runs the GrRN network on the colour "
-        "image; source=ground_truth reads the twin's exact scene (oracle baseline, twin only)."
+        "image; source=ground_truth reads the twin's exact scene (oracle baseline, twin only). With faint_threshold, "
+        "fainter detections are kept too where they stand on a kept one (perception.faint_on_top): what the "
+        "network barely sees on top of an object is what makes picking that object insecure."
     )
     PORTS = (
         InputPort("frame", RGBDFrame, description="the frame to reason about"),
@@ -32,6 +36,14 @@ class DetectStack(Node):
             default=1.0,
             description="merge detections whose boxes overlap by more than this IoU into one object (1: never)",
         ),
+        InputPort(
+            "faint_threshold",
+            float,
+            default=0.0,
+            description="also keep detections scoring at least this (below score_threshold) whose box overlaps a "
+            "kept one's and stands more than faint_rise higher in the depth image: what may rest on it (0: off)",
+        ),
+        InputPort("faint_rise", float, default=0.02, description="metres a faint detection's top must stand higher"),
         OutputPort("graph", StackGraph, description="detections and adjacency probabilities"),
     )
 
@@ -44,6 +56,13 @@ class DetectStack(Node):
         iou = values.get("duplicate_iou", 1.0)
         if isinstance(iou, float) and not 0.0 < iou <= 1.0:
             problems.append(f"port 'duplicate_iou': expected a value in (0, 1], got {iou}")
+        faint, score = values.get("faint_threshold", 0.0), values.get("score_threshold", 0.5)
+        if isinstance(faint, float) and isinstance(score, float) and not 0.0 <= faint < score:
+            problems.append(f"port 'faint_threshold': expected 0 (off) or a score below score_threshold {score}, "
+                            f"got {faint}")
+        rise = values.get("faint_rise", 0.02)
+        if isinstance(rise, float) and not 0.0 <= rise <= 0.5:
+            problems.append(f"port 'faint_rise': expected metres in [0, 0.5], got {rise}")
         return problems
 
     def setup(self, **kwargs) -> None:
@@ -65,7 +84,11 @@ class DetectStack(Node):
             model = self.context.models.grrn(weights_path(self.get_input("weights")))
             # The port's threshold goes to the network: filtering its output afterwards could only
             # raise the detector's own threshold (0.5), never lower it.
-            graph = model.predict(frame.color, score_threshold=self.get_input("score_threshold"))
+            score, faint = self.get_input("score_threshold"), self.get_input("faint_threshold")
+            graph = model.predict(frame.color, score_threshold=faint if faint > 0 else score)
+            if faint > 0:
+                graph = subgraph(graph, faint_on_top(graph, object_heights(frame, graph), score,
+                                                     self.get_input("faint_rise")))
         if self.context.recorded is None:
             graph = merge_duplicates(graph, self.get_input("duplicate_iou"))
         graph = renumbered(graph)

@@ -65,7 +65,8 @@ class SelectTarget(_SelectBase):
         "detection under the centre of what rose at that test lift counts as resting on the set-back object, "
         "whatever the network says of the pair. With deadlock=highest, when every object counts as covered (the "
         "relations contradict each other: some object of a real pile has nothing on it), the highest object not "
-        "tried or set back is taken, for trees whose picks start with a test lift."
+        "tried or set back is taken, for trees whose picks start with a test lift. Objects detected below min_score "
+        "are never taken but still cover the others, except as that highest object."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections and adjacency probabilities"),
@@ -81,6 +82,13 @@ class SelectTarget(_SelectBase):
             float,
             default=0.0,
             description="covered also when an overlapping detection's top is this much higher (m, depth; 0: off)",
+        ),
+        InputPort(
+            "min_score",
+            float,
+            default=0.0,
+            description="never take an object detected below this score; it still covers the others (the faint "
+            "detections DetectStack keeps on top of an object)",
         ),
         InputPort(
             "deadlock",
@@ -110,6 +118,9 @@ class SelectTarget(_SelectBase):
         deadlock = values.get("deadlock", "fail")
         if isinstance(deadlock, str) and deadlock not in ("fail", "highest"):
             problems.append(f"port 'deadlock': expected fail or highest, got '{deadlock}'")
+        min_score = values.get("min_score", 0.0)
+        if isinstance(min_score, float) and not 0.0 <= min_score <= 1.0:
+            problems.append(f"port 'min_score': expected a score in [0, 1], got {min_score}")
         if deadlock == "highest" and isinstance(prefer, str) and prefer != "height":
             problems.append("port 'deadlock': highest needs prefer=\"height\" (the tops come from the depth image)")
         return problems
@@ -119,7 +130,9 @@ class SelectTarget(_SelectBase):
         set_back = self._set_back(graph)
         tried = self._tried(frame)
         heights = object_heights(frame, graph) if self.get_input("prefer") == "height" else None
-        excluded = tuple(sorted(set(tried) | set(set_back)))
+        min_score = self.get_input("min_score")
+        faint = tuple(i for i, d in enumerate(graph.detections) if d.score < min_score)
+        excluded = tuple(sorted(set(tried) | set(set_back) | set(faint)))
         rests_on = risers(graph, self._set_back_value())
 
         def choose(exclude: tuple[int, ...]):
@@ -140,11 +153,14 @@ class SelectTarget(_SelectBase):
         for i in set_back:
             if i not in tried:
                 reasons[str(i)] = SET_BACK_REASON
+        for i in faint:
+            reasons[str(i)] = f"detected at {graph.detections[i].score:.2f}, below min_score: covers, never taken"
         target, candidates = choice.target, choice.candidates
         if target is None and self.get_input("deadlock") == "highest" and heights is not None:
-            left = [i for i in range(len(graph.detections)) if i not in excluded]
+            # The faint objects may go now: what stands highest is the likeliest to have nothing on it.
+            left = [i for i in range(len(graph.detections)) if i not in tried and i not in set_back]
             # Only a contradiction, not objects that were uncovered but tried or set back: those wait.
-            if left and not choose(()).candidates:
+            if left and not choose(faint).candidates:
                 target = max(left, key=lambda i: (heights[i], -i))
                 candidates = [target]
                 reasons[str(target)] += (f"; every object counts as covered (the relations contradict each other): "

@@ -895,6 +895,100 @@ def test_detect_stack_merges_duplicates_only_when_its_port_says(duplicate_iou, o
     assert len(bb.root.get("graph").detections) == objects
 
 
+# A long box with a small one standing on its end (off its centre, so the long one's own top is seen) and one aside.
+FAINT_SCENE = [(0.0, -0.50, 0.04, 0.02, 0.04), (0.032, -0.50, 0.008, 0.008, 0.07), (0.10, -0.45, 0.02, 0.02, 0.03)]
+
+
+class _FaintGrrn:
+    """Stands in for GrRN: the wide box 0 at 0.9, box 1 (standing on its end, 3 cm higher) at 0.2, box 2 (aside,
+    lower) at 0.15 and a faint copy of box 0 at 0.12; records the thresholds asked for."""
+
+    def __init__(self):
+        self.thresholds = []
+
+    def predict(self, rgb, score_threshold=None):
+        self.thresholds.append(score_threshold)
+        b0 = pixel_box(*FAINT_SCENE[0])
+        copy = (b0[0] + 2.0, b0[1] + 1.0, b0[2] + 2.0, b0[3])
+        boxes = [b0, pixel_box(*FAINT_SCENE[1]), pixel_box(*FAINT_SCENE[2]), copy]
+        dets = [Detection(b, "box", s, k) for k, (b, s) in enumerate(zip(boxes, (0.9, 0.2, 0.15, 0.12), strict=True))]
+        keep = [k for k, d in enumerate(dets) if d.score >= score_threshold]
+        p = np.array([[0, 0.1, 0, 0], [0.45, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]])[np.ix_(keep, keep)]
+        return StackGraph([dets[k] for k in keep], p)
+
+
+@pytest.mark.parametrize(("ports", "asked", "scores"), [
+    ({}, 0.3, [0.9]),
+    ({"faint_threshold": "0.1"}, 0.1, [0.9, 0.2]),  # only the faint box standing on the kept one comes in
+    ({"faint_threshold": "0.1", "faint_rise": "0.05"}, 0.1, [0.9]),  # it stands only 3 cm higher
+])
+def test_detect_stack_keeps_faint_detections_only_on_top_of_a_kept_one(ports, asked, scores):
+    from executive.nodes.detect_stack import DetectStack, weights_path
+
+    ctx = context()
+    fake = _FaintGrrn()
+    ctx.models._models[("GrRN", str(weights_path("grrn-twin-small.safetensors")))] = fake
+    node, bb = _node(
+        DetectStack,
+        {"frame": "{frame}", "graph": "{graph}", "score_threshold": "0.3", **ports},
+        ctx,
+        frame=frame_with_boxes(FAINT_SCENE),
+    )
+    assert _tick(node) == Status.SUCCESS
+    assert fake.thresholds == [asked]
+    graph = bb.root.get("graph")
+    assert [d.score for d in graph.detections] == scores
+    if len(scores) == 2:
+        assert graph.adjacency[1, 0] == pytest.approx(0.45)  # GrRN's own relation comes with it
+
+
+def _select_in_faint_scene(scores, min_score, **entries):
+    boxes = FAINT_SCENE[: len(scores)]
+    dets = [Detection(pixel_box(*b), "box", sc, k) for k, (b, sc) in enumerate(zip(boxes, scores, strict=True))]
+    graph = StackGraph(dets, np.zeros((len(dets), len(dets))))  # GrRN saw no relation at all
+    attrs = {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "rule": "power", "prefer": "height",
+             "rise": "0.02", "deadlock": "highest", "min_score": str(min_score)}
+    ctx = context()
+    decisions: list[dict] = []
+    ctx.events.subscribe(lambda e, d: decisions.append(d) if e == "decision" else None)
+    node, bb = _node(SelectTarget, attrs, ctx, graph=graph, frame=frame_with_boxes(boxes), **entries)
+    return _tick(node), bb.root.get("target", None), decisions[-1]
+
+
+def test_select_target_never_takes_a_detection_below_min_score_but_lets_it_cover():
+    # The faint box 1 stands on the end of box 0: box 0 waits, box 2 goes, and box 1 is no candidate.
+    status, target, decision = _select_in_faint_scene((0.9, 0.2, 0.9), 0.3)
+    assert (status, target) == (Status.SUCCESS, 2)
+    assert decision["candidates"] == [2]
+    assert "below min_score" in decision["reasons"]["1"]
+    assert "under [1]" in decision["reasons"]["0"]
+    # Without min_score the faint box is an object like any other, and the highest.
+    assert _select_in_faint_scene((0.9, 0.2, 0.9), 0.0)[1] == 1
+
+
+def test_select_target_takes_the_faint_object_on_top_when_it_covers_everything_left():
+    # Only box 0 and the faint box standing on it: a deadlock, and the highest object, the faint one, goes.
+    status, target, decision = _select_in_faint_scene((0.9, 0.2), 0.3)
+    assert (status, target) == (Status.SUCCESS, 1)
+    assert "every object counts as covered" in decision["reasons"]["1"]
+    # Box 2 untaken but tried: it waits; that is no deadlock, so the faint box is not taken.
+    tried = remember(None, 1.0, 2)
+    assert _select_in_faint_scene((0.9, 0.2, 0.9), 0.3, tried_targets=tried)[0] == Status.FAILURE
+    assert SelectTarget.check_ports({"min_score": 1.5}, 0) == ["port 'min_score': expected a score in [0, 1], got 1.5"]
+
+
+def test_detect_stack_checks_its_faint_ports():
+    from executive.nodes.detect_stack import DetectStack
+
+    assert DetectStack.check_ports({"score_threshold": 0.3, "faint_threshold": 0.3}, 0) == [
+        "port 'faint_threshold': expected 0 (off) or a score below score_threshold 0.3, got 0.3"
+    ]
+    assert DetectStack.check_ports({"faint_rise": -0.01}, 0) == [
+        "port 'faint_rise': expected metres in [0, 0.5], got -0.01"
+    ]
+    assert DetectStack.check_ports({"score_threshold": 0.3, "faint_threshold": 0.1, "faint_rise": 0.02}, 0) == []
+
+
 def test_detect_stack_rejects_a_duplicate_iou_outside_0_1():
     from executive.nodes.detect_stack import DetectStack
 
