@@ -44,6 +44,13 @@ class DetectStack(Node):
             "kept one's and stands more than faint_rise higher in the depth image: what may rest on it (0: off)",
         ),
         InputPort("faint_rise", float, default=0.02, description="metres a faint detection's top must stand higher"),
+        InputPort(
+            "own_top",
+            bool,
+            default=False,
+            description="for faint_threshold, measure each object's top without the pixels inside smaller "
+            "detections' boxes (SelectTarget's own_top)",
+        ),
         OutputPort("graph", StackGraph, description="detections and adjacency probabilities"),
     )
 
@@ -87,8 +94,8 @@ class DetectStack(Node):
             score, faint = self.get_input("score_threshold"), self.get_input("faint_threshold")
             graph = model.predict(frame.color, score_threshold=faint if faint > 0 else score)
             if faint > 0:
-                graph = subgraph(graph, faint_on_top(graph, object_heights(frame, graph), score,
-                                                     self.get_input("faint_rise")))
+                heights = object_heights(frame, graph, self.get_input("own_top"))
+                graph = subgraph(graph, faint_on_top(graph, heights, score, self.get_input("faint_rise")))
         if self.context.recorded is None:
             graph = merge_duplicates(graph, self.get_input("duplicate_iou"))
         graph = renumbered(graph)

@@ -66,7 +66,8 @@ class SelectTarget(_SelectBase):
         "whatever the network says of the pair. With deadlock=highest, when every object counts as covered (the "
         "relations contradict each other: some object of a real pile has nothing on it), the highest object not "
         "tried or set back is taken, for trees whose picks start with a test lift. Objects detected below min_score "
-        "are never taken but still cover the others, except as that highest object."
+        "are never taken but still cover the others, except as that highest object. With own_top, an object's top "
+        "leaves out the pixels inside smaller detections' boxes (what may stand on it)."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections and adjacency probabilities"),
@@ -82,6 +83,13 @@ class SelectTarget(_SelectBase):
             float,
             default=0.0,
             description="covered also when an overlapping detection's top is this much higher (m, depth; 0: off)",
+        ),
+        InputPort(
+            "own_top",
+            bool,
+            default=False,
+            description="with prefer=height, measure each object's top without the pixels inside smaller "
+            "detections' boxes (what may stand on it)",
         ),
         InputPort(
             "min_score",
@@ -129,7 +137,8 @@ class SelectTarget(_SelectBase):
         graph, frame = self.get_input("graph"), self.get_input("frame")
         set_back = self._set_back(graph)
         tried = self._tried(frame)
-        heights = object_heights(frame, graph) if self.get_input("prefer") == "height" else None
+        heights = (object_heights(frame, graph, self.get_input("own_top"))
+                   if self.get_input("prefer") == "height" else None)
         min_score = self.get_input("min_score")
         faint = tuple(i for i, d in enumerate(graph.detections) if d.score < min_score)
         excluded = tuple(sorted(set(tried) | set(set_back) | set(faint)))
@@ -213,25 +222,56 @@ def _detections_at(graph: StackGraph, box: tuple, iou: float) -> list[int]:
             if i == best or (overlaps[i] > iou and box_iou(d.box_xyxy, same) > SAME_OBJECT_IOU)]
 
 
-def object_heights(frame: RGBDFrame, graph: StackGraph) -> list[float]:
-    """Highest point (base z, 95th percentile) of the depth inside the central half of each box."""
+def object_heights(frame: RGBDFrame, graph: StackGraph, own_top: bool = False) -> list[float]:
+    """Highest point (base z, 95th percentile) of the depth inside the central half of each box. With own_top,
+    the pixels inside smaller detections' boxes are left out, and where that leaves nothing of the central half,
+    the rest of the whole box counts (the central half as it is where nothing is left of that either): a small
+    object standing on the middle of a larger one fills the larger one's central half, whose top would otherwise
+    be the small object's."""
+    k = frame.intrinsics
+    boxes = [d.box_xyxy for d in graph.detections]
+    areas = [max(0.0, x2 - x1) * max(0.0, y2 - y1) for x1, y1, x2, y2 in boxes]
     heights = []
-    k, t = frame.intrinsics, frame.T_base_camera
-    for d in graph.detections:
-        x1, y1, x2, y2 = d.box_xyxy
+    for i, (x1, y1, x2, y2) in enumerate(boxes):
         cx, cy, hw, hh = (x1 + x2) / 2, (y1 + y2) / 2, (x2 - x1) / 4, (y2 - y1) / 4
-        u0, u1 = int(max(0, cx - hw)), int(min(k.width, cx + hw + 1))
-        v0, v1 = int(max(0, cy - hh)), int(min(k.height, cy + hh + 1))
-        depth = frame.depth_m[v0:v1, u0:u1]
-        valid = depth > 0
-        if not valid.any():
-            heights.append(float("-inf"))
-            continue
-        v, u = np.mgrid[v0:v1, u0:u1]
-        z = depth[valid]
-        cam = np.stack([(u[valid] - k.cx) / k.fx * z, (v[valid] - k.cy) / k.fy * z, z], axis=1)
-        heights.append(float(np.percentile((cam @ t[:3, :3].T + t[:3, 3])[:, 2], 95)))
+        central = (int(max(0, cx - hw)), int(max(0, cy - hh)), int(min(k.width, cx + hw + 1)),
+                   int(min(k.height, cy + hh + 1)))
+        u, v, valid = _window_pixels(frame, central)
+        if own_top:
+            smaller = [b for j, b in enumerate(boxes) if j != i and areas[j] < areas[i]]
+            whole = (int(max(0, x1)), int(max(0, y1)), int(min(k.width, x2 + 1)), int(min(k.height, y2 + 1)))
+            for window in (central, whole):
+                wu, wv, wvalid = _window_pixels(frame, window)
+                own = wvalid & ~_inside_any(wu, wv, smaller)
+                if own.any():
+                    u, v, valid = wu, wv, own
+                    break
+        heights.append(_top(frame, u, v, valid))
     return heights
+
+
+def _window_pixels(frame: RGBDFrame, window: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The window's (u0, v0, u1, v1) pixel coordinates and which of them have a depth reading."""
+    u0, v0, u1, v1 = window
+    v, u = np.mgrid[v0:v1, u0:u1]
+    return u, v, frame.depth_m[v0:v1, u0:u1] > 0
+
+
+def _inside_any(u: np.ndarray, v: np.ndarray, boxes: list[tuple]) -> np.ndarray:
+    inside = np.zeros(u.shape, dtype=bool)
+    for a1, b1, a2, b2 in boxes:
+        inside |= (u >= a1) & (u <= a2) & (v >= b1) & (v <= b2)
+    return inside
+
+
+def _top(frame: RGBDFrame, u: np.ndarray, v: np.ndarray, valid: np.ndarray) -> float:
+    """The 95th percentile of the base-frame z of the valid pixels (-inf where none is)."""
+    if not valid.any():
+        return float("-inf")
+    k, t = frame.intrinsics, frame.T_base_camera
+    z = frame.depth_m[v[valid], u[valid]]
+    cam = np.stack([(u[valid] - k.cx) / k.fx * z, (v[valid] - k.cy) / k.fy * z, z], axis=1)
+    return float(np.percentile((cam @ t[:3, :3].T + t[:3, 3])[:, 2], 95))
 
 
 class SelectTopmost(_SelectBase):

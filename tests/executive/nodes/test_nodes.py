@@ -132,6 +132,29 @@ def test_select_target_deadlock_highest_breaks_only_a_contradiction():
     ]
 
 
+def test_own_top_measures_an_object_without_what_stands_on_its_middle():
+    from executive.nodes.select_target import object_heights
+
+    # BOXES[1] (top 7 cm) stands on the middle of BOXES[0] (top 4 cm) and fills its central half.
+    dets = [Detection(pixel_box(*b), "box", 0.9, k) for k, b in enumerate(BOXES[:2])]
+    graph, frame = StackGraph(dets, np.zeros((2, 2))), frame_with_boxes(BOXES[:2])
+    assert object_heights(frame, graph) == pytest.approx([0.07, 0.07], abs=2e-3)
+    assert object_heights(frame, graph, own_top=True) == pytest.approx([0.04, 0.07], abs=2e-3)
+    # So only with own_top does the rise rule see the small box standing over the large one.
+    attrs = {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "rule": "uncovered", "prefer": "height",
+             "rise": "0.02"}
+    reasons = {}
+    for own in ("false", "true"):
+        ctx = context()
+        decisions: list[dict] = []
+        ctx.events.subscribe(lambda e, d, seen=decisions: seen.append(d) if e == "decision" else None)
+        node, _ = _node(SelectTarget, {**attrs, "own_top": own}, ctx, graph=graph, frame=frame)
+        assert _tick(node) == Status.SUCCESS
+        reasons[own] = decisions[-1]["reasons"]["0"]
+    assert reasons["false"].startswith("top of a chain")
+    assert reasons["true"].startswith("under [1]")
+
+
 def test_select_target_rise_needs_the_depth_heights_and_metres():
     assert SelectTarget.check_ports({"prefer": "height", "rise": 0.01}, 0) == []
     assert SelectTarget.check_ports({"prefer": "score", "rise": 0.01}, 0) == [
@@ -975,6 +998,29 @@ def test_select_target_takes_the_faint_object_on_top_when_it_covers_everything_l
     tried = remember(None, 1.0, 2)
     assert _select_in_faint_scene((0.9, 0.2, 0.9), 0.3, tried_targets=tried)[0] == Status.FAILURE
     assert SelectTarget.check_ports({"min_score": 1.5}, 0) == ["port 'min_score': expected a score in [0, 1], got 1.5"]
+
+
+class _MiddleGrrn:
+    """Stands in for GrRN: BOXES[0] at 0.9 and BOXES[1], standing on its middle, at 0.2."""
+
+    def predict(self, rgb, score_threshold=None):
+        dets = [Detection(pixel_box(*b), "box", sc, k) for k, (b, sc) in enumerate(zip(BOXES[:2], (0.9, 0.2),
+                                                                                        strict=True))]
+        keep = [k for k, d in enumerate(dets) if d.score >= score_threshold]
+        return StackGraph([dets[k] for k in keep], np.zeros((len(keep), len(keep))))
+
+
+@pytest.mark.parametrize(("own_top", "objects"), [("false", 1), ("true", 2)])
+def test_detect_stack_sees_a_faint_box_on_the_middle_of_a_kept_one_only_with_own_top(own_top, objects):
+    from executive.nodes.detect_stack import DetectStack, weights_path
+
+    ctx = context()
+    ctx.models._models[("GrRN", str(weights_path("grrn-twin-small.safetensors")))] = _MiddleGrrn()
+    ports = {"frame": "{frame}", "graph": "{graph}", "score_threshold": "0.3", "faint_threshold": "0.1",
+             "own_top": own_top}
+    node, bb = _node(DetectStack, ports, ctx, frame=frame_with_boxes(BOXES[:2]))
+    assert _tick(node) == Status.SUCCESS
+    assert len(bb.root.get("graph").detections) == objects
 
 
 def test_detect_stack_checks_its_faint_ports():
