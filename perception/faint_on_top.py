@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from perception.metrics.relationship import iou_matrix
+from perception.reasoning import higher_overlapping
 from perception.types import StackGraph
 
 
@@ -27,9 +28,10 @@ def faint_on_top(
 ) -> list[int]:
     """Indices of the detections to keep, in the graph's order: every one scoring >= score_threshold, and every
     fainter one that (a) overlaps a kept detection's box by more than min_overlap of the smaller box and has a
-    top more than rise_m higher than that detection's, and (b) is no copy of a kept detection (box IoU <=
-    copy_iou with each). The faint ones are taken best score first, so of two copies of one faint object only
-    the better one stays. `heights`: each detection's top (m, base frame), e.g. from the depth image."""
+    top more than rise_m higher than that detection's (SelectTarget's rise rule, perception.reasoning), and (b) is
+    no copy of a kept detection (box IoU <= copy_iou with each). The faint ones are taken best score first, so of
+    two copies of one faint object only the better one stays. `heights`: each detection's top (m, base frame),
+    e.g. from the depth image."""
     n = len(graph.detections)
     if len(heights) != n:
         raise ValueError(f"heights: expected one per detection ({n}), got {len(heights)}")
@@ -37,27 +39,14 @@ def faint_on_top(
         return []
     boxes = np.array([d.box_xyxy for d in graph.detections], dtype=np.float64)
     iou = iou_matrix(boxes, boxes)
-    overlap = _overlap_of_smaller(boxes)
     kept = [i for i, d in enumerate(graph.detections) if d.score >= score_threshold]
-    bright = list(kept)
+    # Whatever stands on a bright (kept by score) detection, by the rise rule; faint ones on faint ones do not count.
+    on_bright = {f for k in kept for f in higher_overlapping(graph.detections, heights, k, rise_m, min_overlap)}
     faint = sorted((i for i in range(n) if i not in kept), key=lambda i: (-graph.detections[i].score, i))
     for f in faint:
-        if any(iou[f, k] > copy_iou for k in kept):
-            continue
-        if any(overlap[f, k] > min_overlap and heights[f] > heights[k] + rise_m for k in bright):
+        if f in on_bright and not any(iou[f, k] > copy_iou for k in kept):
             kept.append(f)
     return sorted(kept)
-
-
-def _overlap_of_smaller(boxes: np.ndarray) -> np.ndarray:
-    """(n, n): the intersection of two boxes over the smaller one's area (0 where either is empty)."""
-    x1, y1, x2, y2 = (boxes[:, k] for k in range(4))
-    iw = np.clip(np.minimum(x2[:, None], x2[None]) - np.maximum(x1[:, None], x1[None]), 0, None)
-    ih = np.clip(np.minimum(y2[:, None], y2[None]) - np.maximum(y1[:, None], y1[None]), 0, None)
-    area = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
-    smaller = np.minimum(area[:, None], area[None])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(smaller > 0, iw * ih / smaller, 0.0)
 
 
 def subgraph(graph: StackGraph, keep: list[int]) -> StackGraph:

@@ -118,7 +118,7 @@ def select_secure_target(
         elif rise_m > 0 and (
             above := [
                 k
-                for k in _higher_overlapping(detections, heights, i, rise_m, rise_overlap)
+                for k in higher_overlapping(detections, heights, i, rise_m, rise_overlap)
                 if (i, k) not in rests_on
             ]
         ):
@@ -137,7 +137,7 @@ def select_secure_target(
     return TargetChoice(ranked[0] if ranked else None, ranked, scores, reasons)
 
 
-def _higher_overlapping(
+def higher_overlapping(
     detections: list[Detection], heights: list[float], i: int, rise_m: float, min_overlap: float
 ) -> list[int]:
     """The detections whose boxes overlap i's by more than min_overlap of the smaller box and whose tops

@@ -67,6 +67,8 @@ class DetectStack(Node):
         if isinstance(faint, float) and isinstance(score, float) and not 0.0 <= faint < score:
             problems.append(f"port 'faint_threshold': expected 0 (off) or a score below score_threshold {score}, "
                             f"got {faint}")
+        if values.get("own_top") is True and not (isinstance(faint, float) and faint > 0):
+            problems.append("port 'own_top': only measures the tops for faint_threshold, which is off")
         rise = values.get("faint_rise", 0.02)
         if isinstance(rise, float) and not 0.0 <= rise <= 0.5:
             problems.append(f"port 'faint_rise': expected metres in [0, 0.5], got {rise}")

@@ -6,6 +6,7 @@ import numpy as np
 from py_trees.common import Status
 
 from executive.bt import InoutPort, InputPort, Node, OutputPort
+from executive.depth_points import camera_points_grid, to_base
 from executive.nodes.attempts import remember, tried_on
 from executive.nodes.verify import SET_BACK_PORT, box_iou, set_back_entries
 from perception.duplicates import SAME_OBJECT_IOU
@@ -126,6 +127,8 @@ class SelectTarget(_SelectBase):
         deadlock = values.get("deadlock", "fail")
         if isinstance(deadlock, str) and deadlock not in ("fail", "highest"):
             problems.append(f"port 'deadlock': expected fail or highest, got '{deadlock}'")
+        if values.get("own_top") is True and values.get("prefer", "score") != "height":
+            problems.append("port 'own_top': needs prefer=\"height\" (the tops come from the depth image)")
         min_score = values.get("min_score", 0.0)
         if isinstance(min_score, float) and not 0.0 <= min_score <= 1.0:
             problems.append(f"port 'min_score': expected a score in [0, 1], got {min_score}")
@@ -228,50 +231,33 @@ def object_heights(frame: RGBDFrame, graph: StackGraph, own_top: bool = False) -
     the rest of the whole box counts (the central half as it is where nothing is left of that either): a small
     object standing on the middle of a larger one fills the larger one's central half, whose top would otherwise
     be the small object's."""
-    k = frame.intrinsics
     boxes = [d.box_xyxy for d in graph.detections]
     areas = [max(0.0, x2 - x1) * max(0.0, y2 - y1) for x1, y1, x2, y2 in boxes]
     heights = []
     for i, (x1, y1, x2, y2) in enumerate(boxes):
         cx, cy, hw, hh = (x1 + x2) / 2, (y1 + y2) / 2, (x2 - x1) / 4, (y2 - y1) / 4
-        central = (int(max(0, cx - hw)), int(max(0, cy - hh)), int(min(k.width, cx + hw + 1)),
-                   int(min(k.height, cy + hh + 1)))
-        u, v, valid = _window_pixels(frame, central)
+        central = (int(max(0, cx - hw)), int(max(0, cy - hh)), int(cx + hw + 1), int(cy + hh + 1))
+        tries = [(central, [])]
         if own_top:
             smaller = [b for j, b in enumerate(boxes) if j != i and areas[j] < areas[i]]
-            whole = (int(max(0, x1)), int(max(0, y1)), int(min(k.width, x2 + 1)), int(min(k.height, y2 + 1)))
-            for window in (central, whole):
-                wu, wv, wvalid = _window_pixels(frame, window)
-                own = wvalid & ~_inside_any(wu, wv, smaller)
-                if own.any():
-                    u, v, valid = wu, wv, own
-                    break
-        heights.append(_top(frame, u, v, valid))
+            whole = (int(max(0, x1)), int(max(0, y1)), int(x2 + 1), int(y2 + 1))
+            tries = [(central, smaller), (whole, smaller), *tries]
+        for window, left_out in tries:
+            cam, valid = _window_points(frame, window, left_out)
+            if valid.any():
+                break
+        heights.append(float(np.percentile(to_base(frame, cam[valid])[:, 2], 95)) if valid.any() else float("-inf"))
     return heights
 
 
-def _window_pixels(frame: RGBDFrame, window: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The window's (u0, v0, u1, v1) pixel coordinates and which of them have a depth reading."""
-    u0, v0, u1, v1 = window
-    v, u = np.mgrid[v0:v1, u0:u1]
-    return u, v, frame.depth_m[v0:v1, u0:u1] > 0
-
-
-def _inside_any(u: np.ndarray, v: np.ndarray, boxes: list[tuple]) -> np.ndarray:
-    inside = np.zeros(u.shape, dtype=bool)
-    for a1, b1, a2, b2 in boxes:
-        inside |= (u >= a1) & (u <= a2) & (v >= b1) & (v <= b2)
-    return inside
-
-
-def _top(frame: RGBDFrame, u: np.ndarray, v: np.ndarray, valid: np.ndarray) -> float:
-    """The 95th percentile of the base-frame z of the valid pixels (-inf where none is)."""
-    if not valid.any():
-        return float("-inf")
-    k, t = frame.intrinsics, frame.T_base_camera
-    z = frame.depth_m[v[valid], u[valid]]
-    cam = np.stack([(u[valid] - k.cx) / k.fx * z, (v[valid] - k.cy) / k.fy * z, z], axis=1)
-    return float(np.percentile((cam @ t[:3, :3].T + t[:3, 3])[:, 2], 95))
+def _window_points(frame: RGBDFrame, window: tuple[int, int, int, int], left_out: list[tuple]):
+    """The window's camera-frame points and which to use: those with a depth reading outside every box left out."""
+    cam, valid, (u0, v0) = camera_points_grid(frame, window=window)
+    if left_out:
+        v, u = np.mgrid[v0 : v0 + valid.shape[0], u0 : u0 + valid.shape[1]]
+        for a1, b1, a2, b2 in left_out:
+            valid &= ~((u >= a1) & (u <= a2) & (v >= b1) & (v <= b2))
+    return cam, valid
 
 
 class SelectTopmost(_SelectBase):

@@ -1033,6 +1033,13 @@ def test_detect_stack_checks_its_faint_ports():
         "port 'faint_rise': expected metres in [0, 0.5], got -0.01"
     ]
     assert DetectStack.check_ports({"score_threshold": 0.3, "faint_threshold": 0.1, "faint_rise": 0.02}, 0) == []
+    assert DetectStack.check_ports({"own_top": True}, 0) == [
+        "port 'own_top': only measures the tops for faint_threshold, which is off"
+    ]
+    assert SelectTarget.check_ports({"own_top": True, "prefer": "score"}, 0) == [
+        "port 'own_top': needs prefer=\"height\" (the tops come from the depth image)"
+    ]
+    assert SelectTarget.check_ports({"own_top": True, "prefer": "height"}, 0) == []
 
 
 def test_detect_stack_rejects_a_duplicate_iou_outside_0_1():
