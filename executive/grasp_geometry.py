@@ -64,6 +64,8 @@ LEAN_EDGE_DEG = 45.0  # ... or, this differently, an edge between two faces (a b
 SQUARE_MIN_DEG = 2.0
 MAX_SQUARE_DEG = 45.0  # the most a tree may ask for: a closing axis is never further than this from a side
 MAX_SHIFT_M = 0.04  # the most a tree may move a centre along the pads: further is another spot than the rectangle's
+MAX_RECENTRE_M = 0.05  # recentre's largest threshold: a book's or a bar's half length is 55-85 mm
+ACROSS_DEG = 45.0  # recentre moves only a closing axis at least this far from the face's long side (closing across it)
 # The object's surface under the pads' band, walked out from the centre in SIDE_BIN_M bins (each its highest
 # point), ends where it steps down by more than SIDE_STEP_M from one bin to the next (the surface of what it
 # rests on, or the table, beyond its side) or SIDE_GAP_BINS bins in a row show nothing (see `object_sides`).
@@ -93,6 +95,7 @@ class GraspPose3D:
     lean_deg: float | None = None  # a leaning grasp: the closing axis raised by this much (see lean_max_deg)
     shifted_m: float = 0.0  # it fits only with the centre moved this far along the pads (see shifts_m)
     squared_deg: float = 0.0  # the rectangle's closing axis was turned this much onto a box's side (see square_deg)
+    recentred_m: float = 0.0  # the centre was moved this far along an elongated box to its middle (see recentre_m)
 
 
 def lean_patch(frame: RGBDFrame, rect: GraspRect, depth: float) -> np.ndarray:
@@ -190,8 +193,15 @@ def grasp_pose_from_rect(
     lean_max_deg: float = 0.0,
     shifts_m: tuple[float, ...] = (),
     square_deg: float = 0.0,
+    recentre_m: float = 0.0,
 ) -> GraspPose3D:
     """The top-down grasp pose for a rectangle, or ok=False with the reason it does not fit.
+
+    recentre_m: where the top face under the centre is an elongated box's (a book's or a bar's top, seen from
+    above: executive.top_face) and the rectangle closes across it more than this far from the face's middle
+    along its length, the same search (squaring included) is first tried with the centre moved along the
+    length onto the middle; the rectangle as detected only if nothing fits there. Lifted near one end, a
+    heavy book swings down about the pads and sweeps whatever lies beside it. 0: off.
 
     square_deg: where the top face under the centre is a box's (executive.top_face: a rectangle seen from
     above) and the rectangle's closing axis is off its nearer side's normal by no more than this, the axis
@@ -247,8 +257,18 @@ def grasp_pose_from_rect(
     if opening < 1e-4:
         return GraspPose3D(False, "degenerate rectangle (zero opening)")
     axis /= opening
-    # The face under the centre, found once: squaring and the turned axes both read it.
-    face = top_face(frame, rect.cx, rect.cy) if square_deg > 0 else None
+    # The face under the centre, found once: recentring, squaring and the turned axes all read it.
+    face = top_face(frame, rect.cx, rect.cy) if square_deg > 0 or recentre_m > 0 else None
+    if recentre_m > 0:
+        middle = _recentred(rect, frame, seen, face, axis, recentre_m)
+        if middle is not None:
+            moved, moved_m = middle
+            fit = grasp_pose_from_rect(moved, frame, cloud=cloud, gripper=gripper, shallow=shallow, widen_m=widen_m,
+                                       turns_deg=turns_deg, lean_max_deg=lean_max_deg, shifts_m=shifts_m,
+                                       square_deg=square_deg)
+            if fit.ok:
+                return replace(fit, reason=f"centre moved {moved_m * 1000:.0f} mm along the object to its middle, "
+                                           f"{fit.reason}", recentred_m=moved_m)
     squared = _turn_onto_box_side(face, axis, square_deg)
     axis = _rotated(axis, squared) if squared else axis
     rel = cloud[:, :2] - top[:2]  # every point's offset from the centre, for each closing axis tried
@@ -273,7 +293,7 @@ def grasp_pose_from_rect(
         if not first.ok and widen_m > 0:
             first = _widened(top, axis, opening, band, gripper, shallow, widen_m, first, body)
     if not first.ok and turns_deg:
-        face = face if square_deg > 0 else top_face(frame, rect.cx, rect.cy)
+        face = face if square_deg > 0 or recentre_m > 0 else top_face(frame, rect.cx, rect.cy)
         first = _turned(face, top, axis, patch, first, rel, cloud, near_rel, near_z, gripper, shallow, turns_deg,
                         lean_max_deg)
     if not first.ok and shifts_m:
@@ -298,6 +318,31 @@ def _turn_onto_box_side(face: TopFace | None, axis: np.ndarray, square_deg: floa
         return 0.0
     turn = face.turn_to_square(axis)
     return turn if SQUARE_MIN_DEG <= abs(turn) <= square_deg else 0.0
+
+
+def _recentred(rect: GraspRect, frame: RGBDFrame, seen: np.ndarray, face: TopFace | None, axis: np.ndarray,
+               recentre_m: float) -> tuple[GraspRect, float] | None:
+    """The rectangle moved along the elongated box face under its centre onto the face's middle, and how far
+    (see grasp_pose_from_rect's recentre_m); None where it is not to be moved: no such face, a closing axis
+    along the face rather than across it, a centre already within recentre_m of the middle, or a middle
+    that the image does not show on the same face (something stands on it or in front of it).
+
+    The centre is moved from `seen`, the surface point the centre pixel sees (as _shifted does, for the
+    same reason), so the move stays on the face's plane."""
+    if face is None or face.centre is None or not (face.rectangular and face.elongated):
+        return None
+    if abs(float(np.dot(axis, face.long_axis))) > np.cos(np.deg2rad(ACROSS_DEG)):
+        return None  # closing along the length: its middle is no better a place
+    off = float(np.dot(seen[:2] - face.centre, face.long_axis[:2]))
+    if abs(off) <= recentre_m:
+        return None
+    t = frame.T_base_camera
+    u, v = frame.intrinsics.project(t[:3, :3].T @ (seen - off * face.long_axis - t[:3, 3]))
+    mask = top_face_mask(frame, rect.cx, rect.cy)
+    ui, vi = int(round(u)), int(round(v))
+    if mask is None or not (0 <= ui < mask.shape[1] and 0 <= vi < mask.shape[0] and mask[vi, ui]):
+        return None
+    return replace(rect, cx=float(u), cy=float(v)), abs(off)
 
 
 def _shifted(rect, frame, seen, axis, first: GraspPose3D, cloud, gripper, shallow, widen_m, turns_deg, lean_max_deg,

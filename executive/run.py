@@ -111,6 +111,7 @@ class RunRecorder:
                 lean_deg=data.get("lean_deg"),
                 shifted_m=float(data.get("shifted_m", 0.0)),
                 squared_deg=float(data.get("squared_deg", 0.0)),
+                recentred_m=float(data.get("recentred_m", 0.0)),
                 opening_m=float(data["opening_m"]),
             )
         elif event == "segment_started":

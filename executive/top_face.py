@@ -49,6 +49,7 @@ class TopFace:
     long_m: float
     short_m: float
     fill: float = 1.0  # the face's convex hull's area over its minimum-area rectangle's (seen from above)
+    centre: np.ndarray | None = None  # (x, y) in the base frame: the middle of the face's minimum-area rectangle
 
     @property
     def aspect(self) -> float:
@@ -155,10 +156,11 @@ def top_face(frame: RGBDFrame, u: float, v: float) -> TopFace | None:
         return None
     face, base, _, _ = flooded
     xy = base[face][:, :2].astype(np.float32)
-    (_, _), (side_a, side_b), angle = cv2.minAreaRect(xy)
+    (mid_x, mid_y), (side_a, side_b), angle = cv2.minAreaRect(xy)
+    middle = np.array([mid_x, mid_y])
     fill = float(cv2.contourArea(cv2.convexHull(xy))) / max(float(side_a * side_b), 1e-12)
     t = np.deg2rad(angle)
     along_a = np.array([np.cos(t), np.sin(t), 0.0])  # OpenCV's angle is that of the side of length side_a
     if side_a >= side_b:
-        return TopFace(along_a, float(side_a), float(side_b), fill)
-    return TopFace(np.array([-along_a[1], along_a[0], 0.0]), float(side_b), float(side_a), fill)
+        return TopFace(along_a, float(side_a), float(side_b), fill, middle)
+    return TopFace(np.array([-along_a[1], along_a[0], 0.0]), float(side_b), float(side_a), fill, middle)

@@ -8,7 +8,13 @@ from dataclasses import dataclass
 from py_trees.common import Status
 
 from executive.bt import InoutPort, InputPort, Node, OutputPort
-from executive.grasp_geometry import MAX_LEAN_DEG, MAX_SHIFT_M, MAX_SQUARE_DEG, grasp_pose_from_rect
+from executive.grasp_geometry import (
+    MAX_LEAN_DEG,
+    MAX_RECENTRE_M,
+    MAX_SHIFT_M,
+    MAX_SQUARE_DEG,
+    grasp_pose_from_rect,
+)
 from executive.nodes.attempts import remember, tried_on
 from executive.nodes.verify import box_iou
 from perception.duplicates import SAME_OBJECT_IOU
@@ -132,7 +138,9 @@ class ComputeGraspPose(Node):
         "turn in the hand); with lean, a surface leaning along the closing axis is approached "
         "down its normal; with shifts, when nothing fits at the centre, the same search with the centre moved along "
         "the pads by those distances, on the same top face; with square, a closing axis a little off the sides of "
-        "the box under the centre is first turned square to them. FAILURE when no grasp fits."
+        "the box under the centre is first turned square to them; with recentre, a rectangle that closes across an "
+        "elongated box (a book, a bar) more than that far from its middle is first tried moved along it to the "
+        "middle. FAILURE when no grasp fits."
     )
     PORTS = (
         InputPort("grasp", GraspRect, description="the chosen rectangle"),
@@ -179,6 +187,14 @@ class ComputeGraspPose(Node):
             "axis up to this many degrees off its sides square to them, so the pads close flat on two sides (°, in "
             "[0, 45]); 0: the rectangle's axis as it is",
         ),
+        InputPort(
+            "recentre",
+            float,
+            default=0.0,
+            description="where the top face under the centre is an elongated box's and the rectangle closes across it "
+            "more than this far from the face's middle along its length, try the centre moved onto the middle first "
+            "(m, in [0, 0.05]); 0: the rectangle's centre as it is",
+        ),
         OutputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
         OutputPort("opening", float, description="finger opening for the approach (m)", default="{opening}"),
     )
@@ -198,6 +214,9 @@ class ComputeGraspPose(Node):
         square = values.get("square", 0.0)
         if isinstance(square, float) and not 0.0 <= square <= MAX_SQUARE_DEG:
             problems.append(f"port 'square': expected degrees in [0, {MAX_SQUARE_DEG:g}], got {square}")
+        recentre = values.get("recentre", 0.0)
+        if isinstance(recentre, float) and not 0.0 <= recentre <= MAX_RECENTRE_M:
+            problems.append(f"port 'recentre': expected metres in [0, {MAX_RECENTRE_M:g}], got {recentre}")
         shifts = values.get("shifts", [])
         if isinstance(shifts, list) and any(not 0.0 < d <= MAX_SHIFT_M for d in shifts):
             problems.append(f"port 'shifts': expected metres in (0, {MAX_SHIFT_M:g}], got {shifts}")
@@ -221,6 +240,7 @@ class ComputeGraspPose(Node):
             lean_max_deg=self.get_input("lean"),
             shifts_m=tuple(self.get_input("shifts")),
             square_deg=self.get_input("square"),
+            recentre_m=self.get_input("recentre"),
         )
         if not g.ok:
             self.feedback_message = g.reason
@@ -238,6 +258,7 @@ class ComputeGraspPose(Node):
             lean_deg=g.lean_deg,
             shifted_m=g.shifted_m,
             squared_deg=g.squared_deg,
+            recentred_m=g.recentred_m,
             opening_m=g.opening_m,
             node=self.name,
         )
