@@ -195,6 +195,13 @@ class ComputeGraspPose(Node):
             "more than this far from the face's middle along its length, try the centre moved onto the middle first "
             "(m, in [0, 0.05]); 0: the rectangle's centre as it is",
         ),
+        InputPort(
+            "defer_lean",
+            bool,
+            default=False,
+            description="FAILURE instead of a leaning grasp (see lean), so that the tree can try the other candidates "
+            "first and come back to this one in a later pass",
+        ),
         OutputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
         OutputPort("opening", float, description="finger opening for the approach (m)", default="{opening}"),
     )
@@ -214,6 +221,8 @@ class ComputeGraspPose(Node):
         square = values.get("square", 0.0)
         if isinstance(square, float) and not 0.0 <= square <= MAX_SQUARE_DEG:
             problems.append(f"port 'square': expected degrees in [0, {MAX_SQUARE_DEG:g}], got {square}")
+        if values.get("defer_lean") is True and not (isinstance(lean, float) and lean > 0.0):
+            problems.append("port 'defer_lean': defers leaning grasps, which only lean > 0 makes")
         recentre = values.get("recentre", 0.0)
         if isinstance(recentre, float) and not 0.0 <= recentre <= MAX_RECENTRE_M:
             problems.append(f"port 'recentre': expected metres in [0, {MAX_RECENTRE_M:g}], got {recentre}")
@@ -244,6 +253,9 @@ class ComputeGraspPose(Node):
         )
         if not g.ok:
             self.feedback_message = g.reason
+            return Status.FAILURE
+        if g.lean_deg is not None and self.get_input("defer_lean"):
+            self.feedback_message = f"a leaning grasp ({g.reason}), left for a later pass (defer_lean)"
             return Status.FAILURE
         self.set_output("grasp_pose", g.pose)
         self.set_output("opening", g.opening_m)

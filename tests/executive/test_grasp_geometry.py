@@ -295,3 +295,34 @@ def test_centres_moved_along_the_pads_are_measured_from_the_surface_the_centre_s
         assert g.ok and g.shifted_m == 0.02, g.reason
     assert len(tried["raised"]) == len(tried["plain"]) == 3  # +10, −10 and +20 mm
     assert np.allclose(tried["raised"], tried["plain"], atol=0.01), tried
+
+
+def test_defer_lean_fails_a_leaning_grasp_and_passes_a_level_one():
+    from py_trees.common import Status
+
+    from executive.bt.blackboard import Blackboard
+    from executive.bt.loader import instantiate_node
+    from executive.nodes.select_grasp import ComputeGraspPose
+    from tests.executive.nodes.fake_world import context
+
+    def tick(rect, frame, **ports):
+        ctx, bb = context(), Blackboard()
+        bb.root.set("grasp", rect)
+        bb.root.set("frame", frame)
+        attrs = {"grasp": "{grasp}", "frame": "{frame}", "grasp_pose": "{pose}", "lean": "40", **ports}
+        node = instantiate_node(ComputeGraspPose, attrs, context=ctx, clock=ctx.backend.clock, blackboard=bb)
+        node.tick_once()
+        return node
+
+    leaning = _frame_with_heights(_leaning_book(30.0))
+    rect = _rect_at(0.0, -0.5, 0.06, 0.07)
+    assert tick(rect, leaning).status == Status.SUCCESS
+    deferred = tick(rect, leaning, defer_lean="true")
+    assert deferred.status == Status.FAILURE
+    assert "left for a later pass (defer_lean)" in deferred.feedback_message
+    box = (0.10, -0.45, 0.02, 0.02, 0.05)
+    assert tick(_rect(box, 0.06), frame_with_boxes([box]), defer_lean="true").status == Status.SUCCESS
+    assert ComputeGraspPose.check_ports({"lean": 40.0, "defer_lean": True}, 0) == []
+    assert ComputeGraspPose.check_ports({"defer_lean": True}, 0) == [
+        "port 'defer_lean': defers leaning grasps, which only lean > 0 makes"
+    ]
