@@ -221,7 +221,7 @@ class ComputeGraspPose(Node):
         square = values.get("square", 0.0)
         if isinstance(square, float) and not 0.0 <= square <= MAX_SQUARE_DEG:
             problems.append(f"port 'square': expected degrees in [0, {MAX_SQUARE_DEG:g}], got {square}")
-        if values.get("defer_lean") is True and not (isinstance(lean, float) and lean > 0.0):
+        if values.get("defer_lean") is True and isinstance(lean, float) and lean <= 0.0:  # a blackboard lean may be > 0
             problems.append("port 'defer_lean': defers leaning grasps, which only lean > 0 makes")
         recentre = values.get("recentre", 0.0)
         if isinstance(recentre, float) and not 0.0 <= recentre <= MAX_RECENTRE_M:
