@@ -338,9 +338,7 @@ def _recentred(rect: GraspRect, frame: RGBDFrame, seen: np.ndarray, face: TopFac
         return None
     t = frame.T_base_camera
     u, v = frame.intrinsics.project(t[:3, :3].T @ (seen - off * face.long_axis - t[:3, 3]))
-    mask = top_face_mask(frame, rect.cx, rect.cy)
-    ui, vi = int(round(u)), int(round(v))
-    if mask is None or not (0 <= ui < mask.shape[1] and 0 <= vi < mask.shape[0] and mask[vi, ui]):
+    if not face.covers(u, v):
         return None
     return replace(rect, cx=float(u), cy=float(v)), abs(off)
 

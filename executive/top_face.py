@@ -21,7 +21,7 @@ growing): a bar with one end on the table has a level band only across its middl
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -50,6 +50,9 @@ class TopFace:
     short_m: float
     fill: float = 1.0  # the face's convex hull's area over its minimum-area rectangle's (seen from above)
     centre: np.ndarray | None = None  # (x, y) in the base frame: the middle of the face's minimum-area rectangle
+    # The face's pixels: a mask of the window it was looked for in, and the window's top-left pixel (see covers).
+    window_mask: np.ndarray | None = field(default=None, compare=False, repr=False)
+    window_origin: tuple[int, int] = (0, 0)
 
     @property
     def aspect(self) -> float:
@@ -73,6 +76,14 @@ class TopFace:
         onto the nearer of the face's two axes."""
         a = np.degrees(np.arctan2(axis[1], axis[0]) - np.arctan2(self.long_axis[1], self.long_axis[0])) % 90.0
         return float(-a if a <= 45.0 else 90.0 - a)
+
+    def covers(self, u: float, v: float) -> bool:
+        """Pixel (u, v) shows this face (False where the face was found without its pixels)."""
+        if self.window_mask is None:
+            return False
+        ui, vi = int(round(u)) - self.window_origin[0], int(round(v)) - self.window_origin[1]
+        h, w = self.window_mask.shape
+        return 0 <= ui < w and 0 <= vi < h and bool(self.window_mask[vi, ui])
 
     def closes_askew(self, axis: np.ndarray) -> bool:
         """Pads closing along `axis` would meet this face's sides at an angle, and turn it in the hand."""
@@ -154,7 +165,7 @@ def top_face(frame: RGBDFrame, u: float, v: float) -> TopFace | None:
     flooded = _flood_face(frame, u, v)
     if flooded is None:
         return None
-    face, base, _, _ = flooded
+    face, base, x0, y0 = flooded
     xy = base[face][:, :2].astype(np.float32)
     (mid_x, mid_y), (side_a, side_b), angle = cv2.minAreaRect(xy)
     middle = np.array([mid_x, mid_y])
@@ -162,5 +173,5 @@ def top_face(frame: RGBDFrame, u: float, v: float) -> TopFace | None:
     t = np.deg2rad(angle)
     along_a = np.array([np.cos(t), np.sin(t), 0.0])  # OpenCV's angle is that of the side of length side_a
     if side_a >= side_b:
-        return TopFace(along_a, float(side_a), float(side_b), fill, middle)
-    return TopFace(np.array([-along_a[1], along_a[0], 0.0]), float(side_b), float(side_a), fill, middle)
+        return TopFace(along_a, float(side_a), float(side_b), fill, middle, face, (x0, y0))
+    return TopFace(np.array([-along_a[1], along_a[0], 0.0]), float(side_b), float(side_a), fill, middle, face, (x0, y0))
