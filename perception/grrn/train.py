@@ -58,6 +58,7 @@ class TrainOptions:
     overrides: dict = field(default_factory=dict)  # config fields to change (`--set key=value`)
     max_steps: int | None = None  # stop each epoch after this many steps (smoke tests)
     progress: bool = True
+    device: str = "cpu"  # torch device to train on ("cuda", "cuda:1"); checkpoints and weights are written from the CPU
 
     def resolved_checkpoint_dir(self) -> Path:
         return self.checkpoint_dir or self.out.with_name(self.out.stem + "-checkpoints")
@@ -299,8 +300,11 @@ def _train(opts: TrainOptions, rank: int, world: int) -> dict:
     )
     cfg = cfg.with_categories(dataset.categories)
     torch.manual_seed(cfg.seed)  # the same initial weights on every rank (DDP also broadcasts them)
-    model = build(cfg)
-    criterion = GrrnLoss(cfg)
+    device = torch.device(opts.device)
+    # Built on the CPU (the same initial weights whatever the device), then moved before the optimizer sees them;
+    # checkpoints load into the moved tensors, and the optimizer's state follows its parameters' device.
+    model = build(cfg).to(device)
+    criterion = GrrnLoss(cfg).to(device)
     optimizer = torch.optim.AdamW(param_groups(model, cfg), lr=cfg.lr, weight_decay=cfg.weight_decay)
     ckpt_dir = opts.resolved_checkpoint_dir()
     state = {"epoch": -1, "history": [], "train_seconds": 0.0, "steps": 0}
@@ -356,6 +360,7 @@ def _train(opts: TrainOptions, rank: int, world: int) -> dict:
         for images, targets in loader:
             if steps >= total_steps:
                 break
+            images, targets = images.to(device), [_to_device(t, device) for t in targets]
             outputs = net(images)
             losses = criterion(outputs, targets, with_adjacency=phase == 2)
             loss = losses["loss"]
@@ -428,6 +433,7 @@ def _train(opts: TrainOptions, rank: int, world: int) -> dict:
                     "train_seconds": round(state["train_seconds"], 1),
                     "seconds_per_step": round(state["train_seconds"] / max(state["steps"], 1), 3),
                     "torch_threads": torch.get_num_threads(),
+                    "device": opts.device,
                     "final": history[-1] if history else {},
                     "history": history,
                 },
@@ -435,6 +441,11 @@ def _train(opts: TrainOptions, rank: int, world: int) -> dict:
         )
         print(f"grrn-train: wrote {opts.out} and {weights_io.card_path(opts.out)}", file=sys.stderr)
     return card
+
+
+def _to_device(target: dict, device: torch.device) -> dict:
+    """A target's tensors on `device`; its other fields (scene id, size) as they are."""
+    return {k: v.to(device) if torch.is_tensor(v) else v for k, v in target.items()}
 
 
 def _options_json(opts: TrainOptions, world: int) -> dict:
@@ -474,6 +485,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--max-steps", type=int, help="stop every epoch after this many steps (smoke tests)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--device", default="cpu", help="torch device to train on: cpu (default), cuda, cuda:N")
 
 
 def options_from_args(args: argparse.Namespace) -> TrainOptions:
@@ -490,6 +502,7 @@ def options_from_args(args: argparse.Namespace) -> TrainOptions:
         raise ValueError(f"--workers {args.workers}: expected 0 or more")
     if args.init is not None and not Path(args.init).is_file():
         raise ValueError(f"--init {args.init}: weights file is missing")
+    check_device(args.device)
     return TrainOptions(
         data=Path(args.data),
         out=Path(args.out),
@@ -504,7 +517,23 @@ def options_from_args(args: argparse.Namespace) -> TrainOptions:
         overrides=dict(parse_override(s) for s in args.overrides),
         max_steps=args.max_steps,
         progress=not args.no_progress,
+        device=args.device,
     )
+
+
+def check_device(name: str) -> None:
+    """ValueError naming --device unless torch can train on `name` here."""
+    try:
+        device = torch.device(name)
+    except (RuntimeError, ValueError) as e:
+        raise ValueError(f"--device {name}: not a torch device (expected cpu, cuda or cuda:N)") from e
+    if device.type not in ("cpu", "cuda"):
+        raise ValueError(f"--device {name}: expected cpu, cuda or cuda:N")
+    if device.type == "cuda":
+        if not torch.cuda.is_available():
+            raise ValueError(f"--device {name}: this torch ({torch.__version__}) sees no CUDA device")
+        if device.index is not None and device.index >= torch.cuda.device_count():
+            raise ValueError(f"--device {name}: only {torch.cuda.device_count()} CUDA device(s) here")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -66,12 +66,21 @@ def test_train_bad_input_is_a_one_line_error(piles, tmp_path, capsys):
     assert "'depth' is 7" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         train_grrn.main(["--data", str(piles), "--out", str(tmp_path / "w.safetensors"), "--config", "huge"])
+    assert train_grrn.main(["--data", str(piles), "--out", str(tmp_path / "w.safetensors"), "--device", "gpu0"]) == 2
+    assert "--device gpu0: not a torch device" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has a CUDA device")
+def test_train_on_cuda_without_one_is_a_one_line_error(piles, tmp_path, capsys):
+    assert train_grrn.main(["--data", str(piles), "--out", str(tmp_path / "w.safetensors"), "--device", "cuda"]) == 2
+    err = capsys.readouterr().err
+    assert "--device cuda: this torch" in err and "sees no CUDA device" in err
 
 
 def test_train_command_trains_and_writes_weights_and_card(piles, tmp_path, capsys):
     out = tmp_path / "cmd.safetensors"
     args = ["--data", str(piles), "--out", str(out), "--epochs", "1", "--batch-size", "2", "--max-steps", "1",
-            "--no-progress"]  # fmt: skip
+            "--no-progress", "--device", "cpu"]  # fmt: skip
     for k, v in TINY.items():
         args += ["--set", f"{k}={v}"]
     assert train_grrn.main(args) == 0
@@ -79,4 +88,5 @@ def test_train_command_trains_and_writes_weights_and_card(piles, tmp_path, capsy
     assert summary["weights"] == str(out) and summary["training"]["steps"] == 1
     card = weights_io.read_card(out)
     assert card["data"]["scenes"] == 8 and card["data"]["seed"] == 7 and card["config"]["hidden"] == 64
+    assert card["training"]["device"] == "cpu"
     assert (tmp_path / "cmd-checkpoints" / "last.json").is_file()
