@@ -52,7 +52,7 @@ class TopFace:
     centre: np.ndarray | None = None  # (x, y) in the base frame: the middle of the face's minimum-area rectangle
     # The face's pixels: a mask of the window it was looked for in, and the window's top-left pixel (see covers).
     window_mask: np.ndarray | None = field(default=None, compare=False, repr=False)
-    window_origin: tuple[int, int] = (0, 0)
+    window_origin: tuple[int, int] = field(default=(0, 0), compare=False, repr=False)
 
     @property
     def aspect(self) -> float:
