@@ -1,4 +1,4 @@
-"""`executive train grrn|csl-yolo`: train a perception network on twin data."""
+"""`executive train grrn|grrn-decoder|csl-yolo`: train a perception network on twin data."""
 
 from executive.commands._dispatch import register_group
 
@@ -8,5 +8,9 @@ def register(subparsers) -> None:
         subparsers,
         "train",
         "train a perception network on a twin dataset",
-        {"grrn": "executive.commands.train_grrn", "csl-yolo": "executive.commands.train_csl_yolo"},
+        {
+            "grrn": "executive.commands.train_grrn",
+            "grrn-decoder": "executive.commands.train_grrn_decoder",
+            "csl-yolo": "executive.commands.train_csl_yolo",
+        },
     )

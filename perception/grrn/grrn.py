@@ -112,10 +112,21 @@ class GrRN(nn.Module):
                 f"GrRN {cfg.name!r} takes images of shape (B, 3, {cfg.input_height}, {cfg.input_width}), "
                 f"got {tuple(images.shape)}"
             )
+        return self.decode(self.encode(images))
+
+    def encode(self, images: torch.Tensor) -> dict:
+        """Backbone, level projections and encoder: src (B, S, C) I_e, memory (B, S, C) O_e and spatial_shapes,
+        all that `decode` needs (a fine-tune of the decoder and heads keeps them: perception.grrn.decoder_tuning)."""
         feats = self.backbone(self.normalize(images))
         srcs = self.input_proj(feats)
         pos = [self.position(s) for s in srcs]
-        t = self.transformer(srcs, pos, self.bbox_embed if cfg.box_refine else None)
+        return self.transformer.encode(srcs, pos)
+
+    def decode(self, encoded: dict) -> dict:
+        """Decoder, class and box heads and the adjacency head over `encode`'s output: forward's outputs."""
+        cfg = self.cfg
+        refine = self.bbox_embed if cfg.box_refine else None
+        t = self.transformer.decode(encoded["memory"], encoded["spatial_shapes"], refine)
         logits, boxes = [], []
         for lid in range(cfg.dec_layers):
             head = min(lid, len(self.class_embed) - 1)
@@ -127,7 +138,7 @@ class GrRN(nn.Module):
                 box = torch.cat([delta[..., :2] + inverse_sigmoid(reference), delta[..., 2:]], -1).sigmoid()
             logits.append(self.class_embed[head](t["hs"][lid]))
             boxes.append(box)
-        adj_logits = self.adjacency_head(t["src"], t["memory"], boxes[-1])
+        adj_logits = self.adjacency_head(encoded["src"], encoded["memory"], boxes[-1])
         return {
             "pred_logits": logits[-1],
             "pred_boxes": boxes[-1],

@@ -145,6 +145,20 @@ def _seed_everything(cfg: GrrnConfig, epoch: int, rank: int) -> None:
     torch.manual_seed(int(np.random.SeedSequence([cfg.seed, epoch, rank]).generate_state(1)[0]))
 
 
+def descend(
+    loss: torch.Tensor, optimizer: torch.optim.Optimizer, params: list, clip_max_norm: float, where: str
+) -> None:
+    """One optimiser step down `loss`, the gradients of `params` clipped to clip_max_norm (0: not clipped).
+    A loss that is not finite stops the run (FloatingPointError naming `where`) before any weight changes."""
+    if not torch.isfinite(loss):
+        raise FloatingPointError(f"GrRN loss is {loss.item()} at {where}")
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    if clip_max_norm > 0:
+        torch.nn.utils.clip_grad_norm_(params, clip_max_norm)
+    optimizer.step()
+
+
 # --- checkpoints --------------------------------------------------------------------------
 
 
@@ -363,14 +377,8 @@ def _train(opts: TrainOptions, rank: int, world: int) -> dict:
             images, targets = images.to(device), [_to_device(t, device) for t in targets]
             outputs = net(images)
             losses = criterion(outputs, targets, with_adjacency=phase == 2)
-            loss = losses["loss"]
-            if not torch.isfinite(loss):
-                raise FloatingPointError(f"GrRN loss is {loss.item()} at epoch {epoch + 1}, step {steps + 1}")
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            if cfg.clip_max_norm > 0:
-                torch.nn.utils.clip_grad_norm_([p for p in model.parameters() if p.requires_grad], cfg.clip_max_norm)
-            optimizer.step()
+            trained = [p for p in model.parameters() if p.requires_grad]
+            descend(losses["loss"], optimizer, trained, cfg.clip_max_norm, f"epoch {epoch + 1}, step {steps + 1}")
             steps += 1
             for k in ("loss", "cls", "l1", "giou", "adj"):
                 if k in losses:

@@ -151,6 +151,11 @@ class DeformableTransformer(nn.Module):
         src (B, S, C) the encoder input I_e, memory (B, S, C) its output O_e, spatial_shapes,
         hs (D, B, q, C) every decoder layer's output, init_reference (B, q, 2) and
         inter_references (D, B, q, 2|4) the reference each next layer starts from."""
+        encoded = self.encode(srcs, pos_embeds)
+        return {**encoded, **self.decode(encoded["memory"], encoded["spatial_shapes"], bbox_embed)}
+
+    def encode(self, srcs: list[torch.Tensor], pos_embeds: list[torch.Tensor]) -> dict:
+        """The encoder alone: src (B, S, C) its input I_e, memory (B, S, C) its output O_e, spatial_shapes."""
         batch = srcs[0].shape[0]
         spatial_shapes = [(int(s.shape[2]), int(s.shape[3])) for s in srcs]
         src = torch.cat([s.flatten(2).transpose(1, 2) for s in srcs], 1)
@@ -161,7 +166,13 @@ class DeformableTransformer(nn.Module):
         memory = src
         for layer in self.encoder:
             memory = layer(memory, pos, enc_ref, spatial_shapes)
+        return {"src": src, "memory": memory, "spatial_shapes": spatial_shapes}
 
+    def decode(
+        self, memory: torch.Tensor, spatial_shapes: list[tuple[int, int]], bbox_embed: nn.ModuleList | None = None
+    ) -> dict:
+        """The decoder alone, over the encoder's output: hs, init_reference and inter_references (forward's)."""
+        batch = memory.shape[0]
         query_pos, tgt = self.query_embed.weight.split(self.d_model, dim=1)
         query_pos = query_pos[None].expand(batch, -1, -1)
         tgt = tgt[None].expand(batch, -1, -1)
@@ -180,11 +191,4 @@ class DeformableTransformer(nn.Module):
                 reference = new_ref.detach()
             hs.append(tgt)
             inter_refs.append(reference)
-        return {
-            "src": src,
-            "memory": memory,
-            "spatial_shapes": spatial_shapes,
-            "hs": torch.stack(hs),
-            "init_reference": init_reference,
-            "inter_references": torch.stack(inter_refs),
-        }
+        return {"hs": torch.stack(hs), "init_reference": init_reference, "inter_references": torch.stack(inter_refs)}
