@@ -72,13 +72,11 @@ def options(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
+    from executive.commands.options import writable_dir
     from perception.grrn.decoder_tuning import tune
 
     opts = options(args)
-    try:
-        opts.out.resolve().parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UsageError(f"--out: cannot create the folder of {opts.out} ({e.strerror})") from None
+    writable_dir(str(opts.out.resolve().parent), "--out")
     try:
         card = tune(opts)
     except FloatingPointError as e:  # the run diverged: a failed task, not bad input
