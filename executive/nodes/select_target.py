@@ -66,7 +66,9 @@ class SelectTarget(_SelectBase):
         "detection under the centre of what rose at that test lift counts as resting on the set-back object, "
         "whatever the network says of the pair. With deadlock=highest, when every object counts as covered (the "
         "relations contradict each other: some object of a real pile has nothing on it), the highest object not "
-        "tried or set back is taken, for trees whose picks start with a test lift. Objects detected below min_score "
+        "tried or set back is taken, for trees whose picks start with a test lift; with after_set_back=highest as "
+        "well, also when the only objects nothing rests on are set back (no other may go, and the scene stands "
+        "still, so waiting changes nothing). Objects detected below min_score "
         "are never taken but still cover the others, except as that highest object. With own_top, an object's top "
         "leaves out the pixels inside smaller detections' boxes (what may stand on it)."
     )
@@ -106,6 +108,13 @@ class SelectTarget(_SelectBase):
             description="fail | highest: when every object counts as covered, FAILURE, or the highest object "
             "(needs prefer=height; for trees with a test lift, which sets it back if anything rises with it)",
         ),
+        InputPort(
+            "after_set_back",
+            str,
+            default="wait",
+            description="wait | highest: when every object nothing rests on has been set back, FAILURE (wait for "
+            "another to go), or the highest other object as deadlock=highest takes it (needs deadlock=highest)",
+        ),
         *TARGET_PORTS,
         OutputPort("decision", "any", description="candidates, scores and reasons", default="{target_decision}"),
         SET_BACK_PORT,
@@ -134,6 +143,11 @@ class SelectTarget(_SelectBase):
             problems.append(f"port 'min_score': expected a score in [0, 1], got {min_score}")
         if deadlock == "highest" and isinstance(prefer, str) and prefer != "height":
             problems.append("port 'deadlock': highest needs prefer=\"height\" (the tops come from the depth image)")
+        after_set_back = values.get("after_set_back", "wait")
+        if isinstance(after_set_back, str) and after_set_back not in ("wait", "highest"):
+            problems.append(f"port 'after_set_back': expected wait or highest, got '{after_set_back}'")
+        if after_set_back == "highest" and deadlock != "highest":
+            problems.append("port 'after_set_back': highest needs deadlock=\"highest\"")
         return problems
 
     def update(self) -> Status:
@@ -171,11 +185,17 @@ class SelectTarget(_SelectBase):
         if target is None and self.get_input("deadlock") == "highest" and heights is not None:
             # The faint objects may go now: what stands highest is the likeliest to have nothing on it.
             left = [i for i in range(len(graph.detections)) if i not in tried and i not in set_back]
-            # Only a contradiction, not objects that were uncovered but tried or set back: those wait.
-            if left and not choose(faint).candidates:
+            # Only a contradiction, not objects that were uncovered but tried or set back: those wait. With
+            # after_set_back=highest, uncovered objects that are all set back are a contradiction too: the test lift
+            # felt something on each, and the network says everything else is covered; nothing will change by waiting.
+            free = choose(faint).candidates
+            stalled = bool(free) and set(free) <= set(set_back) and self.get_input("after_set_back") == "highest"
+            if left and (not free or stalled):
                 target = max(left, key=lambda i: (heights[i], -i))
                 candidates = [target]
-                reasons[str(target)] += (f"; every object counts as covered (the relations contradict each other): "
+                why = (f"every object nothing rests on was set back ({sorted(free)})" if stalled
+                       else "every object counts as covered")
+                reasons[str(target)] += (f"; {why} (the relations contradict each other): "
                                          f"the highest, top at z={heights[target]:.3f} m, with the test lift")
         decision = {
             "candidates": candidates,

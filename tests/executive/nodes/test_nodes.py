@@ -132,6 +132,46 @@ def test_select_target_deadlock_highest_breaks_only_a_contradiction():
     ]
 
 
+def test_select_target_after_set_back_highest_breaks_a_stall_on_set_back_objects():
+    # Three separate boxes (tops 4, 9, 3 cm): 0 "rests on" 1 and 2 "rests on" 0, so only 2 is free, and a test
+    # lift has set 2 back. Nothing else may go, and waiting changes nothing.
+    boxes = [(0.0, -0.50, 0.02, 0.02, 0.04), (-0.10, -0.45, 0.02, 0.02, 0.09), (0.10, -0.45, 0.02, 0.02, 0.03)]
+    dets = [Detection(pixel_box(*b), "box", 0.9, k) for k, b in enumerate(boxes)]
+    chain = StackGraph(dets, np.array([[0, 0.9, 0], [0, 0, 0], [0.9, 0, 0]]))
+    frame = frame_with_boxes(boxes)
+    attrs = {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "rule": "uncovered", "prefer": "height",
+             "deadlock": "highest"}
+    decisions: list[dict] = []
+
+    def select(graph, after_set_back, set_back, **entries):
+        ctx = context()
+        ctx.events.subscribe(lambda e, d: decisions.append(d) if e == "decision" else None)
+        node, bb = _node(SelectTarget, {**attrs, "after_set_back": after_set_back}, ctx, graph=graph, frame=frame,
+                         set_back=[set_back_entry(dets[k].box_xyxy, None) for k in set_back], **entries)
+        return _tick(node), bb.root.get("target", None)
+
+    assert select(chain, "wait", [2])[0] == Status.FAILURE  # the shipped trees' rule: 2 waits, the round fails
+    assert select(chain, "highest", [2]) == (Status.SUCCESS, 1)  # the highest of the others, 9 cm
+    assert "every object nothing rests on was set back ([2])" in decisions[-1]["reasons"]["1"]
+    # Then the next highest, never the set-back object itself.
+    assert select(chain, "highest", [2], tried_targets=remember(None, frame.stamp, 1)) == (Status.SUCCESS, 0)
+    assert select(chain, "highest", [2], tried_targets=remember(remember(None, frame.stamp, 1), frame.stamp, 0))[
+        0] == Status.FAILURE
+    # A free object that is not set back (here 1, nothing on it) goes as usual: that is no stall.
+    free_one = StackGraph(dets, np.array([[0, 0, 0], [0, 0, 0], [0.9, 0, 0]]))
+    assert select(free_one, "highest", [2]) == (Status.SUCCESS, 1)
+    assert "set back" not in decisions[-1]["reasons"]["1"]
+    # A free object tried on this frame but not set back waits for the tree's next pass: no stall either.
+    assert select(free_one, "highest", [2], tried_targets=remember(None, frame.stamp, 1))[0] == Status.FAILURE
+    assert SelectTarget.check_ports({"prefer": "height", "deadlock": "highest", "after_set_back": "highest"}, 0) == []
+    assert SelectTarget.check_ports({"prefer": "height", "after_set_back": "highest"}, 0) == [
+        "port 'after_set_back': highest needs deadlock=\"highest\""
+    ]
+    assert SelectTarget.check_ports({"prefer": "height", "deadlock": "highest", "after_set_back": "soon"}, 0) == [
+        "port 'after_set_back': expected wait or highest, got 'soon'"
+    ]
+
+
 def test_own_top_measures_an_object_without_what_stands_on_its_middle():
     from executive.nodes.select_target import object_heights
 
