@@ -188,8 +188,8 @@ class SelectTarget(_SelectBase):
             # Only a contradiction, not objects that were uncovered but tried or set back: those wait. With
             # after_set_back=highest, uncovered objects that are all set back are a contradiction too: the test lift
             # felt something on each, and the network says everything else is covered; nothing will change by waiting.
-            free = choose(faint).candidates
-            stalled = bool(free) and set(free) <= set(set_back) and self.get_input("after_set_back") == "highest"
+            free = choose(faint).candidates if left else []
+            stalled = self.get_input("after_set_back") == "highest" and bool(free) and set(free) <= set(set_back)
             if left and (not free or stalled):
                 target = max(left, key=lambda i: (heights[i], -i))
                 candidates = [target]
