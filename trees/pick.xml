@@ -97,6 +97,7 @@
       <input_port name="source" type="str" default="csl_yolo">csl_yolo | ground_truth</input_port>
       <input_port name="weights" type="str" default="csl-yolo-twin.safetensors">CSL-YOLO weights file</input_port>
       <input_port name="conf_threshold" type="float" default="0.25">csl_yolo only: keep rectangles whose objectness is above this</input_port>
+      <input_port name="flip_average" type="bool" default="false">csl_yolo only: average the network's outputs over the image and its three flips before the threshold and the NMS (four images in one forward pass)</input_port>
       <input_port name="uncovered_only" type="bool" default="false">ground_truth only: just the grasps on objects nothing rests on (a perfect secure-grasp detector: the oracle's upper bound)</input_port>
       <input_port name="leaning" type="float" default="0.0">ground_truth only: also rectangles across the faces of boxes leaning up to this many degrees (for ComputeGraspPose lean); 0: none</input_port>
       <input_port name="seeds" type="bool" default="false">ground_truth only: an object the label generator gives no grasp gets one seed rectangle on its mask, across its narrow direction, for ComputeGraspPose's search to make fit (twin.grasp_seeds)</input_port>

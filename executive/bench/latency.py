@@ -2,7 +2,9 @@
 
 Stages: perceive (render or capture), grrn and csl_yolo (a forward pass each, when their weights are
 shipped, on the run's fixed INFERENCE_THREADS torch threads, as `executive run` runs them; the same at
-torch's own thread count, the machine's cores, under `networks_at_torch_default_threads`), reasoning
+torch's own thread count, the machine's cores, under `networks_at_torch_default_threads`;
+csl_yolo_flip_average: CSL-YOLO with its outputs averaged over the image's flips, as DetectGrasps
+flip_average="true" runs it), reasoning
 (target and grasp selection and the 3-D grasp pose), ik, ruckig (one segment), tick (one tree tick
 without perception), mcap_write (logging one tick).
 """
@@ -91,6 +93,12 @@ def _networks_ms(models, frame, frames: int) -> dict:
             result[key] = summary_ms(time_ms(lambda m=model: m.predict(frame.color), frames))
         else:
             result[key] = None
+    result["csl_yolo_flip_average_ms"] = None
+    if DEFAULT_CSL_YOLO_WEIGHTS.is_file():
+        model = models.csl_yolo(DEFAULT_CSL_YOLO_WEIGHTS)
+        model.predict(frame.color, flip_average=True)  # warm-up
+        result["csl_yolo_flip_average_ms"] = summary_ms(
+            time_ms(lambda: model.predict(frame.color, flip_average=True), frames))
     return result
 
 

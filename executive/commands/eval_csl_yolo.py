@@ -1,6 +1,6 @@
 """`executive eval csl-yolo`: the rectangle metric (image-wise and object-wise top-1) on a dataset.
 
-    executive eval csl-yolo --data DIR [--weights FILE | --ground-truth all|one-per-object] [--json]
+    executive eval csl-yolo --data DIR [--weights FILE [--flip-average] | --ground-truth all|one-per-object] [--json]
 
 prints {"image_top1": …, "object_top1": …, "images": n, "objects": m} with --json, a table otherwise.
 """
@@ -21,6 +21,9 @@ def register(subparsers) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--conf", type=float, default=0.05, help="objectness threshold before NMS (default 0.05)")
     parser.add_argument("--nms-iou", type=float, default=0.4, help="rotated NMS IoU threshold (default 0.4)")
+    parser.add_argument("--flip-average", action="store_true",
+                        help="average the network's outputs over the image and its three flips (as DetectGrasps "
+                        "flip_average=\"true\")")
     parser.add_argument("--limit", type=int, default=0, help="evaluate only the first N scenes (0: all)")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
     parser.add_argument("--record", action="store_true",
@@ -48,8 +51,9 @@ def run(args: argparse.Namespace) -> int:
         index = DatasetIndex.load(args.data)
     except ValueError as e:
         raise UsageError(f"--data: {e}") from None
-    if args.ground_truth and (args.weights or args.record):
-        raise UsageError("--ground-truth scores the labels, not a network: leave out --weights and --record")
+    if args.ground_truth and (args.weights or args.record or args.flip_average):
+        raise UsageError("--ground-truth scores the labels, not a network: leave out --weights, --record and "
+                         "--flip-average")
     weights = Path(args.weights) if args.weights else DEFAULT_WEIGHTS
     torch.set_num_threads(args.threads)
     detector = None
@@ -60,12 +64,13 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(f"--weights: {e}") from None
     try:
         result = evaluate(detector, args.data, limit=args.limit, progress=not args.quiet,
-                          ground_truth=args.ground_truth)
+                          ground_truth=args.ground_truth, flip_average=args.flip_average)
     except ValueError as e:
         raise UsageError(f"--data: {e}") from None
     if args.record:
-        record_metrics(weights, index.split, {**result, "data": str(Path(args.data).resolve()), "conf": args.conf,
-                                              "nms_iou": args.nms_iou})
+        split = f"{index.split}-flip-average" if args.flip_average else index.split
+        record_metrics(weights, split, {**result, "data": str(Path(args.data).resolve()), "conf": args.conf,
+                                        "nms_iou": args.nms_iou, "flip_average": args.flip_average})
     if args.json:
         print(json.dumps(result))
     else:

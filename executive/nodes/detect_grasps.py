@@ -31,6 +31,13 @@ class DetectGrasps(Node):
             description="csl_yolo only: keep rectangles whose objectness is above this",
         ),
         InputPort(
+            "flip_average",
+            bool,
+            default=False,
+            description="csl_yolo only: average the network's outputs over the image and its three flips before "
+            "the threshold and the NMS (four images in one forward pass)",
+        ),
+        InputPort(
             "uncovered_only",
             bool,
             default=False,
@@ -89,7 +96,8 @@ class DetectGrasps(Node):
             )
         else:
             model = self.context.models.csl_yolo(weights_path(self.get_input("weights")))
-            grasps = model.predict(frame.color, conf_threshold=self.get_input("conf_threshold"))
+            grasps = model.predict(frame.color, conf_threshold=self.get_input("conf_threshold"),
+                                   flip_average=self.get_input("flip_average"))
         grasps = sorted(grasps, key=lambda g: -g.score)
         self.set_output("grasps", grasps)
         self.context.events.emit("grasps", grasps=grasps, node=self.name)

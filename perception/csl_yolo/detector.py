@@ -2,7 +2,9 @@
 
 letterbox (§3.3) → CSL-YOLO → objectness threshold → θ = arg-max angle bin − 90° → rotated NMS
 (exact polygon IoU) → back to image pixels, best score first. The score is the objectness. With
-`threads`, every forward pass runs on that many torch threads (perception.threads).
+`flip_average`, the network's outputs are the mean over the image and its three flips
+(perception.csl_yolo.flip_average). With `threads`, every forward pass runs on that many torch threads
+(perception.threads).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from perception.csl_yolo.flip_average import flip_averaged
 from perception.csl_yolo.letterbox import letterbox
 from perception.csl_yolo.model import CslYolo
 from perception.csl_yolo.rotated import rotated_nms
@@ -61,15 +64,17 @@ class GraspDetector:
             raise ValueError(f"rgb must be at least 8×8 pixels, got {rgb.shape[1]}×{rgb.shape[0]}")
 
     @torch.inference_mode()
-    def predict(self, rgb: np.ndarray, conf_threshold: float | None = None) -> list[GraspRect]:
+    def predict(self, rgb: np.ndarray, conf_threshold: float | None = None,
+                flip_average: bool = False) -> list[GraspRect]:
         """Grasp rectangles in full-image pixels, sorted by score (highest first), after rotated NMS.
-        Rectangles scoring ≤ conf_threshold (the detector's own when None) are dropped before the NMS."""
+        Rectangles scoring ≤ conf_threshold (the detector's own when None) are dropped before the NMS. With
+        flip_average, each anchor's outputs are averaged over the image and its three flips first."""
         self.check_image(rgb)
         threshold = self.conf_threshold if conf_threshold is None else _check_conf(float(conf_threshold))
         img, lb = letterbox(rgb, self.img_size)
         x = torch.from_numpy(np.ascontiguousarray(img.transpose(2, 0, 1))).unsqueeze(0).float().div_(255.0)
         with torch_threads(self.threads):
-            boxes, obj, ang = self.model.decode(self.model(x))
+            boxes, obj, ang = flip_averaged(self.model, x) if flip_average else self.model.decode(self.model(x))
         scores = obj[0].sigmoid()
         keep = torch.nonzero(scores > threshold).flatten()
         if keep.numel() == 0:

@@ -162,19 +162,22 @@ class CslYolo(nn.Module):
     def decode(self, outputs: list[torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Raw outputs → (boxes (B, N, 4) cx, cy, w, h in input pixels, objectness logits (B, N),
         angle logits (B, N, 180)), all scales concatenated."""
-        boxes, obj, ang = [], [], []
-        for i, p in enumerate(outputs):
-            b, na, ny, nx, _ = p.shape
-            yv, xv = torch.meshgrid(torch.arange(ny, device=p.device), torch.arange(nx, device=p.device), indexing="ij")
-            grid = torch.stack((xv, yv), -1).view(1, 1, ny, nx, 2).float()
-            stride = self.detect.strides[i]
-            anchor = self.detect.anchors[i].view(1, na, 1, 1, 2)
-            xy = (p[..., :2].sigmoid() * 2 - 0.5 + grid) * stride
-            wh = (p[..., 2:4].sigmoid() * 2) ** 2 * anchor
-            boxes.append(torch.cat((xy, wh), -1).view(b, -1, 4))
-            obj.append(p[..., 4].reshape(b, -1))
-            ang.append(p[..., 5:].reshape(b, -1, p.shape[-1] - 5))
-        return torch.cat(boxes, 1), torch.cat(obj, 1), torch.cat(ang, 1)
+        scales = [self.decode_scale(p, i) for i, p in enumerate(outputs)]
+        b = outputs[0].shape[0]
+        return tuple(torch.cat([part.reshape(b, -1, *part.shape[4:]) for part in parts], 1)
+                     for parts in zip(*scales, strict=True))
+
+    def decode_scale(self, p: torch.Tensor, i: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """One scale's raw output (B, na, ny, nx, 185) → its anchors' boxes (B, na, ny, nx, 4: cx, cy, w, h in input
+        pixels), objectness logits (B, na, ny, nx) and angle logits (B, na, ny, nx, 180), on the anchor grid."""
+        na, ny, nx = p.shape[1:4]
+        yv, xv = torch.meshgrid(torch.arange(ny, device=p.device), torch.arange(nx, device=p.device), indexing="ij")
+        grid = torch.stack((xv, yv), -1).view(1, 1, ny, nx, 2).float()
+        stride = self.detect.strides[i]
+        anchor = self.detect.anchors[i].view(1, na, 1, 1, 2)
+        xy = (p[..., :2].sigmoid() * 2 - 0.5 + grid) * stride
+        wh = (p[..., 2:4].sigmoid() * 2) ** 2 * anchor
+        return torch.cat((xy, wh), -1), p[..., 4], p[..., 5:]
 
     def fuse(self) -> CslYolo:
         """Fold every BN into its conv (inference speed); returns self."""

@@ -900,9 +900,11 @@ class _ScoredCslYolo:
 
     def __init__(self):
         self.thresholds = []
+        self.flip_average = []
 
-    def predict(self, rgb, conf_threshold=None):
+    def predict(self, rgb, conf_threshold=None, flip_average=False):
         self.thresholds.append(conf_threshold)
+        self.flip_average.append(flip_average)
         t = 0.25 if conf_threshold is None else conf_threshold
         rects = [GraspRect(100.0 + 40 * k, 120.0, 20.0, 60.0, 0.0, s) for k, s in enumerate((0.9, 0.2, 0.05))]
         return [r for r in rects if r.score > t]
@@ -920,7 +922,21 @@ def test_detect_grasps_passes_its_confidence_threshold_to_the_network(ports, sco
     node, bb = _node(DetectGrasps, ports, ctx, frame=frame_with_boxes(BOXES))
     assert _tick(node) == Status.SUCCESS
     assert fake.thresholds == [float(ports.get("conf_threshold", "0.25"))]
+    assert fake.flip_average == [False]
     assert [g.score for g in bb.root.get("grasps")] == scores
+
+
+def test_detect_grasps_asks_the_network_for_flip_averaging_when_its_port_says_so():
+    from executive.nodes.detect_grasps import DetectGrasps
+    from executive.nodes.detect_stack import weights_path
+
+    ctx = context()
+    fake = _ScoredCslYolo()
+    ctx.models._models[("CSL-YOLO", str(weights_path("csl-yolo-twin.safetensors")))] = fake
+    ports = {"frame": "{frame}", "grasps": "{grasps}", "flip_average": "true"}
+    node, _ = _node(DetectGrasps, ports, ctx, frame=frame_with_boxes(BOXES))
+    assert _tick(node) == Status.SUCCESS
+    assert fake.flip_average == [True]
 
 
 def test_detect_grasps_rejects_a_confidence_threshold_outside_0_1():
