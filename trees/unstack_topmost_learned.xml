@@ -24,7 +24,9 @@
           <DetectStack name="DetectFaint" source="grrn" score_threshold="0.1" duplicate_iou="0.7" frame="{frame}" graph="{graph}"/>
         </Fallback>
         <Fallback>
-          <IsPileCleared graph="{graph}"/>
+          <!-- Detections with nothing above the table in their box do not count (ignore_empty): on a bare
+               table GrRN sometimes still scores a patch 0.3 (pile 3,300,961), and the rounds tried it to the end. -->
+          <IsPileCleared graph="{graph}" ignore_empty="true"/>
           <Sequence name="PickOne">
             <DetectGrasps source="csl_yolo" conf_threshold="0.1" frame="{frame}" grasps="{grasps}"/>
             <Fallback>
@@ -40,6 +42,20 @@
                     <DetectGrasps name="DetectGraspsAgain" source="csl_yolo" conf_threshold="0.1" frame="{frame}" grasps="{grasps}"/>
                     <SubTree ID="PlanSecurePick" _autoremap="true"/>
                   </Sequence>
+                  <!-- unstack.xml's last pass (SelectTarget after_no_plan="highest"), node for node: SelectTopmost
+                       takes the highest object its third pass has not tried (with up to 6 objects, none). -->
+                  <RetryUntilSuccessful name="NextTargetWhenNoneFreePlans" num_attempts="6">
+                    <Sequence>
+                      <SelectTopmost graph="{graph}" frame="{frame}" target="{target}" tried="{tried_targets_shifted}"/>
+                      <RetryUntilSuccessful name="NextGraspWhenNoneFreePlans" num_attempts="3">
+                        <Sequence>
+                          <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true" tried="{tried_grasps_no_plan}"/>
+                          <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" square="20"/>
+                          <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" carry_clearance="0.03" plan="{plan}"/>
+                        </Sequence>
+                      </RetryUntilSuccessful>
+                    </Sequence>
+                  </RetryUntilSuccessful>
                 </Fallback>
                 <SubTree ID="ExecuteTestedPick" _autoremap="true"/>
                 <Perceive name="PerceiveAfter" frame="{frame_after}"/>
@@ -164,7 +180,8 @@
       <input_port name="region_max" type="list[float]" default="0.3;-0.2">pile region corner x;y (m, base frame)</input_port>
       <input_port name="max_height" type="float" default="0.015">depth points higher than this are an object (m)</input_port>
       <input_port name="min_points" type="int" default="40">this many such points make an undetected object</input_port>
-      <description>SUCCESS when fewer than min_objects objects are detected and, given a frame, the depth image shows nothing higher than max_height above the table inside the pile region (so a detector that misses objects cannot declare the pile cleared).</description>
+      <input_port name="ignore_empty" type="bool" default="false">detections whose box holds fewer than min_points depth points higher than max_height do not count (phantoms on the empty table; needs the frame)</input_port>
+      <description>SUCCESS when fewer than min_objects objects are detected and, given a frame, the depth image shows nothing higher than max_height above the table inside the pile region (so a detector that misses objects cannot declare the pile cleared). With ignore_empty, a detection whose box holds fewer than min_points such depth points does not count: the detector's phantoms on the empty table (GrRN scores some patches of a bare table 0.3 under some lights), which no grasp can take.</description>
     </Condition>
     <Action ID="Perceive">
       <output_port name="frame" type="RGBDFrame">the new frame</output_port>
@@ -228,11 +245,12 @@
       <input_port name="min_score" type="float" default="0.0">never take an object detected below this score; it still covers the others (the faint detections DetectStack keeps on top of an object)</input_port>
       <input_port name="deadlock" type="str" default="fail">fail | highest: when every object counts as covered, FAILURE, or the highest object (needs prefer=height; for trees with a test lift, which sets it back if anything rises with it)</input_port>
       <input_port name="after_set_back" type="str" default="wait">wait | highest: when every object nothing rests on has been set back, FAILURE (wait for another to go), or the highest other object as deadlock=highest takes it (needs deadlock=highest)</input_port>
+      <input_port name="after_no_plan" type="str" default="wait">wait | highest: when every object nothing rests on was tried on this frame (none of its grasps planned) or set back, FAILURE (the next round looks again), or the highest other object as deadlock=highest takes it (needs deadlock=highest; for a last pass after the grasp search)</input_port>
       <output_port name="target" type="int">index of the chosen object in graph.detections</output_port>
       <inout_port name="tried" type="any" default="{tried_targets}">objects already tried on this frame (kept by the node's caller)</inout_port>
       <output_port name="decision" type="any" default="{target_decision}">candidates, scores and reasons</output_port>
       <inout_port name="set_back" type="any" default="{set_back}">objects set back down after a test lift raised a neighbour: each {box, riser_uv}, the object's box and the centre of the patch that rose (None when unknown); cleared once a target has left the pile</inout_port>
-      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Ties among candidates go to the higher detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). With rise &gt; 0 (and prefer=height), an object under a detection that overlaps its box and stands more than rise higher in the depth image counts as covered too. Skips objects tried on this frame, and objects set back after a test lift (the detection that overlaps a set_back box most, by IoU &gt; 0.5, and its copies: detections overlapping that one by IoU &gt; 0.7); the detection under the centre of what rose at that test lift counts as resting on the set-back object, whatever the network says of the pair. With deadlock=highest, when every object counts as covered (the relations contradict each other: some object of a real pile has nothing on it), the highest object not tried or set back is taken, for trees whose picks start with a test lift; with after_set_back=highest as well, also when the only objects nothing rests on are set back (no other may go, and the scene stands still, so waiting changes nothing). Objects detected below min_score are never taken but still cover the others, except as that highest object. With own_top, an object's top leaves out the pixels inside smaller detections' boxes (what may stand on it).</description>
+      <description>Choose an object nothing rests on (paper §3.1): edges decided by P(i→j) &gt; edge_threshold and &gt; P(j→i); rule=power ranks the tops of the longest chains first (adjacency powers), rule=uncovered any uncovered object; an object is covered when any P(k→i) &gt; cover_threshold. Ties among candidates go to the higher detection score (prefer=score) or to the object whose top is highest in the depth image (prefer=height). With rise &gt; 0 (and prefer=height), an object under a detection that overlaps its box and stands more than rise higher in the depth image counts as covered too. Skips objects tried on this frame, and objects set back after a test lift (the detection that overlaps a set_back box most, by IoU &gt; 0.5, and its copies: detections overlapping that one by IoU &gt; 0.7); the detection under the centre of what rose at that test lift counts as resting on the set-back object, whatever the network says of the pair. With deadlock=highest, when every object counts as covered (the relations contradict each other: some object of a real pile has nothing on it), the highest object not tried or set back is taken, for trees whose picks start with a test lift; with after_set_back=highest as well, also when the only objects nothing rests on are set back (no other may go, and the scene stands still, so waiting changes nothing); with after_no_plan=highest, also when every object nothing rests on was tried on this frame (in the trees: none of its grasps planned) or set back, and at least one was tried (a last pass, after every grasp search: GrRN's relations likely hide what is free). Objects detected below min_score are never taken but still cover the others, except as that highest object. With own_top, an object's top leaves out the pixels inside smaller detections' boxes (what may stand on it).</description>
     </Action>
     <Action ID="SelectTopmost">
       <input_port name="graph" type="StackGraph">detections (the adjacency is ignored)</input_port>

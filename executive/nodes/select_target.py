@@ -68,9 +68,11 @@ class SelectTarget(_SelectBase):
         "relations contradict each other: some object of a real pile has nothing on it), the highest object not "
         "tried or set back is taken, for trees whose picks start with a test lift; with after_set_back=highest as "
         "well, also when the only objects nothing rests on are set back (no other may go, and the scene stands "
-        "still, so waiting changes nothing). Objects detected below min_score "
-        "are never taken but still cover the others, except as that highest object. With own_top, an object's top "
-        "leaves out the pixels inside smaller detections' boxes (what may stand on it)."
+        "still, so waiting changes nothing); with after_no_plan=highest, also when every object nothing rests on was "
+        "tried on this frame (in the trees: none of its grasps planned) or set back, and at least one was tried "
+        "(a last pass, after every grasp search: GrRN's relations likely hide what is free). Objects detected "
+        "below min_score are never taken but still cover the others, except as that highest object. With own_top, "
+        "an object's top leaves out the pixels inside smaller detections' boxes (what may stand on it)."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="detections and adjacency probabilities"),
@@ -115,6 +117,14 @@ class SelectTarget(_SelectBase):
             description="wait | highest: when every object nothing rests on has been set back, FAILURE (wait for "
             "another to go), or the highest other object as deadlock=highest takes it (needs deadlock=highest)",
         ),
+        InputPort(
+            "after_no_plan",
+            str,
+            default="wait",
+            description="wait | highest: when every object nothing rests on was tried on this frame (none of its "
+            "grasps planned) or set back, FAILURE (the next round looks again), or the highest other object as "
+            "deadlock=highest takes it (needs deadlock=highest; for a last pass after the grasp search)",
+        ),
         *TARGET_PORTS,
         OutputPort("decision", "any", description="candidates, scores and reasons", default="{target_decision}"),
         SET_BACK_PORT,
@@ -148,6 +158,11 @@ class SelectTarget(_SelectBase):
             problems.append(f"port 'after_set_back': expected wait or highest, got '{after_set_back}'")
         if after_set_back == "highest" and deadlock != "highest":
             problems.append("port 'after_set_back': highest needs deadlock=\"highest\"")
+        after_no_plan = values.get("after_no_plan", "wait")
+        if isinstance(after_no_plan, str) and after_no_plan not in ("wait", "highest"):
+            problems.append(f"port 'after_no_plan': expected wait or highest, got '{after_no_plan}'")
+        if after_no_plan == "highest" and deadlock != "highest":
+            problems.append("port 'after_no_plan': highest needs deadlock=\"highest\"")
         return problems
 
     def update(self) -> Status:
@@ -188,12 +203,18 @@ class SelectTarget(_SelectBase):
             # Only a contradiction, not objects that were uncovered but tried or set back: those wait. With
             # after_set_back=highest, uncovered objects that are all set back are a contradiction too: the test lift
             # felt something on each, and the network says everything else is covered; nothing will change by waiting.
+            # With after_no_plan=highest, so are free objects none of whose grasps planned (pile 3,300,922: GrRN
+            # saw a mug lying on its two neighbours, which stood free beside it, and the mug's every grasp put the
+            # fingers on them; the next rounds saw the same).
             free = choose(faint).candidates if left else []
             stalled = self.get_input("after_set_back") == "highest" and bool(free) and set(free) <= set(set_back)
-            if left and (not free or stalled):
+            unplanned = (self.get_input("after_no_plan") == "highest" and bool(set(free) & set(tried))
+                         and set(free) <= set(tried) | set(set_back))
+            if left and (not free or stalled or unplanned):
                 target = max(left, key=lambda i: (heights[i], -i))
                 candidates = [target]
                 why = (f"every object nothing rests on was set back ({sorted(free)})" if stalled
+                       else f"no grasp planned on any object nothing rests on ({sorted(free)})" if unplanned
                        else "every object counts as covered")
                 reasons[str(target)] += (f"; {why} (the relations contradict each other): "
                                          f"the highest, top at z={heights[target]:.3f} m, with the test lift")

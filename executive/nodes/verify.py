@@ -241,7 +241,9 @@ class IsPileCleared(Node):
     DESCRIPTION = (
         "SUCCESS when fewer than min_objects objects are detected and, given a frame, the depth image shows "
         "nothing higher than max_height above the table inside the pile region (so a detector that misses "
-        "objects cannot declare the pile cleared)."
+        "objects cannot declare the pile cleared). With ignore_empty, a detection whose box holds fewer than "
+        "min_points such depth points does not count: the detector's phantoms on the empty table (GrRN "
+        "scores some patches of a bare table 0.3 under some lights), which no grasp can take."
     )
     PORTS = (
         InputPort("graph", StackGraph, description="the latest scene"),
@@ -255,10 +257,21 @@ class IsPileCleared(Node):
         ),
         InputPort("max_height", float, default=0.015, description="depth points higher than this are an object (m)"),
         InputPort("min_points", int, default=40, description="this many such points make an undetected object"),
+        InputPort(
+            "ignore_empty",
+            bool,
+            default=False,
+            description="detections whose box holds fewer than min_points depth points higher than max_height do "
+            "not count (phantoms on the empty table; needs the frame)",
+        ),
     )
 
     def update(self) -> Status:
-        n = len(self.get_input("graph").detections)
+        detections = self.get_input("graph").detections
+        n, phantoms = len(detections), 0
+        if self.get_input("ignore_empty") and n and self.has_input("frame"):
+            phantoms = sum(not self._stands_above_table(d.box_xyxy) for d in detections)
+            n -= phantoms
         if n >= self.get_input("min_objects"):
             self.feedback_message = f"{n} objects left"
             return Status.FAILURE
@@ -272,5 +285,14 @@ class IsPileCleared(Node):
             if high >= self.get_input("min_points"):
                 self.feedback_message = f"nothing detected, but {high} depth points stand above the table"
                 return Status.FAILURE
-        self.feedback_message = f"{n} objects left"
+        self.feedback_message = f"{n} objects left" + (
+            f" ({phantoms} detections on the bare table ignored)" if phantoms else "")
         return Status.SUCCESS
+
+    def _stands_above_table(self, box_xyxy: tuple) -> bool:
+        from executive.depth_points import points_in_base
+
+        x1, y1, x2, y2 = box_xyxy
+        window = (int(np.floor(x1)), int(np.floor(y1)), int(np.ceil(x2)) + 1, int(np.ceil(y2)) + 1)
+        pts = points_in_base(self.get_input("frame"), window=window)
+        return int((pts[:, 2] > self.get_input("max_height")).sum()) >= self.get_input("min_points")

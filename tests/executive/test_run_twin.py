@@ -160,3 +160,12 @@ def test_when_nothing_plans_the_learned_tree_looks_again_and_plans_from_faint_de
     # their one-thread scores).
     summary = run_twin_episode(TREES / "unstack.xml", 3_300_166, (3, 6), write_log=False, max_ticks=600)
     assert summary.picks >= 1 and summary.ticks == 600, summary
+
+
+@pytest.mark.slow
+def test_when_no_free_object_plans_the_learned_tree_takes_the_highest_other_with_the_test_lift():
+    # Pile 3,300,922: three objects side by side. GrRN saw the mug lying on the two others, and every grasp of the mug
+    # put the fingers on them: 24 rounds without a pick (121 ticks). SelectTarget after_no_plan="highest", the last
+    # pass, takes the highest of the others, with the test lift, and the pile is cleared. Tied to the shipped weights.
+    summary = run_twin_episode(TREES / "unstack.xml", 3_300_922, (3, 6), write_log=False)
+    assert summary.cleared and summary.insecure_picks == 0, summary

@@ -172,6 +172,45 @@ def test_select_target_after_set_back_highest_breaks_a_stall_on_set_back_objects
     ]
 
 
+def test_select_target_after_no_plan_highest_takes_another_when_no_free_object_planned():
+    # Three separate boxes (tops 4, 9, 3 cm): 0 "rests on" 1 and 2 "rests on" 0, so only 2 is free, and the tree's
+    # passes have tried it on this frame without a grasp that planned (pile 3,300,922's stall).
+    boxes = [(0.0, -0.50, 0.02, 0.02, 0.04), (-0.10, -0.45, 0.02, 0.02, 0.09), (0.10, -0.45, 0.02, 0.02, 0.03)]
+    dets = [Detection(pixel_box(*b), "box", 0.9, k) for k, b in enumerate(boxes)]
+    chain = StackGraph(dets, np.array([[0, 0.9, 0], [0, 0, 0], [0.9, 0, 0]]))
+    frame = frame_with_boxes(boxes)
+    attrs = {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "rule": "uncovered", "prefer": "height",
+             "deadlock": "highest"}
+    decisions: list[dict] = []
+
+    def select(after_no_plan, tried, set_back=()):
+        ctx = context()
+        ctx.events.subscribe(lambda e, d: decisions.append(d) if e == "decision" else None)
+        entries = {"tried_targets": None}
+        for k in tried:
+            entries["tried_targets"] = remember(entries["tried_targets"], frame.stamp, k)
+        node, bb = _node(SelectTarget, {**attrs, "after_no_plan": after_no_plan}, ctx, graph=chain, frame=frame,
+                         set_back=[set_back_entry(dets[k].box_xyxy, None) for k in set_back], **entries)
+        return _tick(node), bb.root.get("target", None)
+
+    assert select("wait", [2])[0] == Status.FAILURE  # the earlier passes' rule: the round fails, the next looks again
+    assert select("highest", [2]) == (Status.SUCCESS, 1)  # the highest of the others, 9 cm
+    assert "no grasp planned on any object nothing rests on ([2])" in decisions[-1]["reasons"]["1"]
+    assert select("highest", [2, 1]) == (Status.SUCCESS, 0)  # then the next highest
+    assert select("highest", [2, 1, 0])[0] == Status.FAILURE
+    # Nothing tried yet: the free object goes first, as usual.
+    assert select("highest", []) == (Status.SUCCESS, 2)
+    # Only set back, never tried: that is after_set_back's stall, not this one.
+    assert select("highest", [], set_back=[2])[0] == Status.FAILURE
+    assert SelectTarget.check_ports({"prefer": "height", "deadlock": "highest", "after_no_plan": "highest"}, 0) == []
+    assert SelectTarget.check_ports({"prefer": "height", "after_no_plan": "highest"}, 0) == [
+        "port 'after_no_plan': highest needs deadlock=\"highest\""
+    ]
+    assert SelectTarget.check_ports({"prefer": "height", "deadlock": "highest", "after_no_plan": "later"}, 0) == [
+        "port 'after_no_plan': expected wait or highest, got 'later'"
+    ]
+
+
 def test_own_top_measures_an_object_without_what_stands_on_its_middle():
     from executive.nodes.select_target import object_heights
 
@@ -605,6 +644,29 @@ def test_verify_removed_and_pile_cleared():
     assert _tick(empty) == Status.SUCCESS
     full, _ = _node(IsPileCleared, {"graph": "{g}"}, ctx, g=before)
     assert _tick(full) == Status.FAILURE
+
+
+def test_pile_cleared_ignores_detections_on_the_bare_table_only_when_asked():
+    # Pile 3,300,961 (forty-fifth session): the table bare, GrRN still scored a patch of it 0.31 as a box, and the
+    # tree tried it for 24 rounds, then reported FAILURE on a cleared pile.
+    ctx = context()
+    real = (0.0, -0.50, 0.03, 0.02, 0.04)
+    on_real = Detection(pixel_box(*real), "box", 0.8, 0)
+    phantom = Detection(pixel_box(0.15, -0.35, 0.03, 0.02, 0.0), "box", 0.31, 1)
+    attrs = {"graph": "{g}", "frame": "{f}"}
+
+    def cleared(detections, boxes, **ports):
+        graph = StackGraph(detections, np.zeros((len(detections), len(detections))))
+        node, _ = _node(IsPileCleared, {**attrs, **ports}, ctx, g=graph, f=frame_with_boxes(boxes))
+        return _tick(node), node.feedback_message
+
+    assert cleared([phantom], [])[0] == Status.FAILURE  # the default: every detection counts
+    status, message = cleared([phantom], [], ignore_empty="true")
+    assert status == Status.SUCCESS and "1 detections on the bare table ignored" in message
+    assert cleared([on_real, phantom], [real], ignore_empty="true") == (Status.FAILURE, "1 objects left")
+    # The phantom ignored, an object nobody detected still shows in the depth image: not cleared.
+    status, message = cleared([phantom], [real], ignore_empty="true")
+    assert status == Status.FAILURE and "depth points stand above the table" in message
 
 
 LIFTED_ATTRS = {"before": "{b}", "gripped": "{g}", "lifted": "{l}", "graph": "{graph}", "target": "{t}",
