@@ -20,9 +20,8 @@
      and lift both. When nothing scores 0.3 but the depth image
      shows something in the pile region, GrRN looks again down to 0.1; and when no candidate plans at all (GrRN
      may have missed what stands in the hand's way), the camera looks again and the candidates are planned from
-     the detections down to 0.1; when even then no object nothing rests on has a grasp that plans, GrRN's
-     relations likely hide what is free, and the highest of the others is taken (SelectTarget
-     after_no_plan="highest"), with the test lift. Every pick starts with a test lift
+     the detections down to 0.1. Detections with nothing above the table in their box do not keep the rounds
+     going (IsPileCleared ignore_empty). Every pick starts with a test lift
      (ExecuteTestedPick, probe_height="0.012"): the camera looks after the grip and again 12 mm up; an
      object that lifted anything else with it, or under which a leaning neighbour sank, is set back down and left
      until another object has gone (GrRN misses relations: lifting is the last chance to notice one). The lift
@@ -67,22 +66,6 @@
                     <DetectGrasps name="DetectGraspsAgain" source="csl_yolo" conf_threshold="0.1" frame="{frame}" grasps="{grasps}"/>
                     <SubTree ID="PlanSecurePick" _autoremap="true"/>
                   </Sequence>
-                  <!-- Still nothing plans on any object nothing rests on: GrRN's relations likely hide what is free
-                       (pile 3,300,922: three objects side by side, GrRN saw the mug lying on the two others, and
-                       every grasp of the mug put the fingers on them; the 23 rounds after saw the same). Take the
-                       highest of the others, with the test lift, as deadlock="highest" does. -->
-                  <RetryUntilSuccessful name="NextTargetWhenNoneFreePlans" num_attempts="6">
-                    <Sequence>
-                      <SelectTarget name="SelectWhenNoneFreePlans" graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.25" prefer="height" rise="0.02" deadlock="highest" after_no_plan="highest" tried="{tried_targets_shifted}"/>
-                      <RetryUntilSuccessful name="NextGraspWhenNoneFreePlans" num_attempts="3">
-                        <Sequence>
-                          <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true" tried="{tried_grasps_no_plan}"/>
-                          <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" square="20"/>
-                          <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" carry_clearance="0.03" plan="{plan}"/>
-                        </Sequence>
-                      </RetryUntilSuccessful>
-                    </Sequence>
-                  </RetryUntilSuccessful>
                 </Fallback>
                 <SubTree ID="ExecuteTestedPick" _autoremap="true"/>
                 <Perceive name="PerceiveAfter" frame="{frame_after}"/>

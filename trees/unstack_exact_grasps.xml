@@ -43,22 +43,6 @@
                     <DetectGrasps name="DetectGraspsAgain" source="ground_truth" leaning="40" seeds="true" frame="{frame}" grasps="{grasps}"/>
                     <SubTree ID="PlanSecurePick" _autoremap="true"/>
                   </Sequence>
-                  <!-- Still nothing plans on any object nothing rests on: GrRN's relations likely hide what is free
-                       (pile 3,300,922: three objects side by side, GrRN saw the mug lying on the two others, and
-                       every grasp of the mug put the fingers on them; the 23 rounds after saw the same). Take the
-                       highest of the others, with the test lift, as deadlock="highest" does. -->
-                  <RetryUntilSuccessful name="NextTargetWhenNoneFreePlans" num_attempts="6">
-                    <Sequence>
-                      <SelectTarget name="SelectWhenNoneFreePlans" graph="{graph}" frame="{frame}" target="{target}" rule="power" cover_threshold="0.25" prefer="height" rise="0.02" deadlock="highest" after_no_plan="highest" tried="{tried_targets_shifted}"/>
-                      <RetryUntilSuccessful name="NextGraspWhenNoneFreePlans" num_attempts="3">
-                        <Sequence>
-                          <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true" tried="{tried_grasps_no_plan}"/>
-                          <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" square="20"/>
-                          <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" carry_clearance="0.03" plan="{plan}"/>
-                        </Sequence>
-                      </RetryUntilSuccessful>
-                    </Sequence>
-                  </RetryUntilSuccessful>
                 </Fallback>
                 <SubTree ID="ExecuteTestedPick" _autoremap="true"/>
                 <Perceive name="PerceiveAfter" frame="{frame_after}"/>

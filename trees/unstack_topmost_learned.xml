@@ -42,20 +42,6 @@
                     <DetectGrasps name="DetectGraspsAgain" source="csl_yolo" conf_threshold="0.1" frame="{frame}" grasps="{grasps}"/>
                     <SubTree ID="PlanSecurePick" _autoremap="true"/>
                   </Sequence>
-                  <!-- unstack.xml's last pass (SelectTarget after_no_plan="highest"), node for node: SelectTopmost
-                       takes the highest object its third pass has not tried (with up to 6 objects, none). -->
-                  <RetryUntilSuccessful name="NextTargetWhenNoneFreePlans" num_attempts="6">
-                    <Sequence>
-                      <SelectTopmost graph="{graph}" frame="{frame}" target="{target}" tried="{tried_targets_shifted}"/>
-                      <RetryUntilSuccessful name="NextGraspWhenNoneFreePlans" num_attempts="3">
-                        <Sequence>
-                          <SelectGrasp graph="{graph}" target="{target}" grasps="{grasps}" frame="{frame}" grasp="{grasp}" exclusive="true" tried="{tried_grasps_no_plan}"/>
-                          <ComputeGraspPose grasp="{grasp}" frame="{frame}" grasp_pose="{grasp_pose}" support_threshold="0.15" widen="0.025" turns="0;90;30;-30;60;-60" lean="40" square="20"/>
-                          <PlanPick grasp_pose="{grasp_pose}" opening="{opening}" probe_height="0.012" shake_off="180" carry_clearance="0.03" plan="{plan}"/>
-                        </Sequence>
-                      </RetryUntilSuccessful>
-                    </Sequence>
-                  </RetryUntilSuccessful>
                 </Fallback>
                 <SubTree ID="ExecuteTestedPick" _autoremap="true"/>
                 <Perceive name="PerceiveAfter" frame="{frame_after}"/>

@@ -163,9 +163,13 @@ def test_when_nothing_plans_the_learned_tree_looks_again_and_plans_from_faint_de
 
 
 @pytest.mark.slow
-def test_when_no_free_object_plans_the_learned_tree_takes_the_highest_other_with_the_test_lift():
+def test_when_no_free_object_plans_the_after_no_plan_pass_takes_the_highest_other_with_the_test_lift():
     # Pile 3,300,922: three objects side by side. GrRN saw the mug lying on the two others, and every grasp of the mug
-    # put the fingers on them: 24 rounds without a pick (121 ticks). SelectTarget after_no_plan="highest", the last
-    # pass, takes the highest of the others, with the test lift, and the pile is cleared. Tied to the shipped weights.
-    summary = run_twin_episode(TREES / "unstack.xml", 3_300_922, (3, 6), write_log=False)
+    # put the fingers on them: 24 rounds without a pick (121 ticks). The forty-fifth session's variant of the learned
+    # tree (not shipped: README, "When no free object's grasp plans") ends with a pass of SelectTarget
+    # after_no_plan="highest", which takes the highest of the others, with the test lift, and clears the pile. Tied to
+    # the shipped weights.
+    variant = Path(__file__).resolve().parents[2] / "docs/results/unstack-s45/no-plan-tree/unstack.xml"
+    assert run_twin_episode(TREES / "unstack.xml", 3_300_922, (3, 6), write_log=False, max_ticks=600).picks == 0
+    summary = run_twin_episode(variant, 3_300_922, (3, 6), write_log=False)
     assert summary.cleared and summary.insecure_picks == 0, summary
