@@ -215,6 +215,12 @@ def run(args) -> int:
     seeds = parse_seeds(args.seeds, "--seeds") if args.seeds else [args.seed + k for k in range(args.scenes)]
     jobs = [(t, seed, objects, log_dir, args.max_ticks) for seed in seeds for t in trees]
     searches = [(seed, objects) for seed in seeds]  # once per pile, whatever the number of trees
+    # Every record says what it ran on: the same seed and commit can run differently on another machine (the
+    # thirty-fourth and thirty-fifth sessions' machines ran 145 of the 200 benchmark piles differently at one commit).
+    # Read before the episodes run, so that a commit made while a long benchmark runs is not the one it names.
+    from executive.runlog.writer import collect_environment_metadata
+
+    environment = collect_environment_metadata()
     bar = tqdm(total=len(searches) + len(jobs), desc="secure-order search, then episodes", unit="job")
     pool = mp.get_context("spawn").Pool(args.workers) if args.workers > 1 else None
     try:
@@ -225,11 +231,6 @@ def run(args) -> int:
             pool.close()
             pool.join()
     bar.close()
-    # Every record says what it ran on: the same seed and commit can run differently on another machine (the
-    # thirty-fourth and thirty-fifth sessions' machines ran 145 of the 200 benchmark piles differently at one commit).
-    from executive.runlog.writer import collect_environment_metadata
-
-    environment = collect_environment_metadata()
     for r in records:
         r["secure_order_exists"] = secure[r["seed"]]
         r["environment"] = environment

@@ -72,6 +72,22 @@ def test_no_logs_writes_the_records_without_the_episodes_logs(tmp_path, capsys):
     assert (out / "results.md").exists()
 
 
+def test_the_records_name_the_environment_read_before_the_episodes_ran(tmp_path, monkeypatch):
+    # A commit made while a long benchmark runs must not be the revision its records name (forty-fifth session).
+    import executive.bench.unstack as bench_unstack
+    import executive.runlog.writer as writer
+
+    events = []
+    real_episode, real_environment = bench_unstack._episode, writer.collect_environment_metadata
+    monkeypatch.setattr(bench_unstack, "_episode", lambda job: events.append("episode") or real_episode(job))
+    monkeypatch.setattr(writer, "collect_environment_metadata",
+                        lambda: events.append("environment") or real_environment())
+    argv = ["bench", "unstack", "--scenes", "1", "--trees", ORACLE, "--objects", "1:1", "--out", str(tmp_path / "o"),
+            "--no-logs"]
+    assert main(argv) == 0
+    assert events == ["environment", "episode"]
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
