@@ -8,6 +8,7 @@ import numpy as np
 from py_trees.common import Status
 
 from executive.bt import InoutPort, InputPort, Node
+from executive.depth_points import camera_points_grid, to_base
 from executive.lift_check import check_lift
 from executive.top_face import top_face_mask
 from perception.types import GraspRect, StackGraph
@@ -268,31 +269,43 @@ class IsPileCleared(Node):
 
     def update(self) -> Status:
         detections = self.get_input("graph").detections
-        n, phantoms = len(detections), 0
-        if self.get_input("ignore_empty") and n and self.has_input("frame"):
-            phantoms = sum(not self._stands_above_table(d.box_xyxy) for d in detections)
+        frame = self.get_input("frame") if self.has_input("frame") else None
+        max_height, min_points = self.get_input("max_height"), self.get_input("min_points")
+        n, phantoms, raised = len(detections), 0, None
+        if self.get_input("ignore_empty") and n and frame is not None:
+            raised = RaisedPixels(frame, max_height)
+            phantoms = sum(raised.count_in_box(d.box_xyxy) < min_points for d in detections)
             n -= phantoms
         if n >= self.get_input("min_objects"):
             self.feedback_message = f"{n} objects left"
             return Status.FAILURE
-        if self.has_input("frame"):
-            from executive.depth_points import points_in_base
-
-            pts = points_in_base(self.get_input("frame"))
-            lo, hi = self.get_input("region_min"), self.get_input("region_max")
-            inside = (pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) & (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1])
-            high = int((inside & (pts[:, 2] > self.get_input("max_height"))).sum())
-            if high >= self.get_input("min_points"):
+        if frame is not None:
+            raised = raised if raised is not None else RaisedPixels(frame, max_height)
+            high = raised.count_in_region(self.get_input("region_min"), self.get_input("region_max"))
+            if high >= min_points:
                 self.feedback_message = f"nothing detected, but {high} depth points stand above the table"
                 return Status.FAILURE
         self.feedback_message = f"{n} objects left" + (
             f" ({phantoms} detections on the bare table ignored)" if phantoms else "")
         return Status.SUCCESS
 
-    def _stands_above_table(self, box_xyxy: tuple) -> bool:
-        from executive.depth_points import points_in_base
 
-        x1, y1, x2, y2 = box_xyxy
-        window = (int(np.floor(x1)), int(np.floor(y1)), int(np.ceil(x2)) + 1, int(np.ceil(y2)) + 1)
-        pts = points_in_base(self.get_input("frame"), window=window)
-        return int((pts[:, 2] > self.get_input("max_height")).sum()) >= self.get_input("min_points")
+class RaisedPixels:
+    """Every second depth pixel of a frame, deprojected once into the base frame, and which of them stand higher than
+    max_height above the table: counted inside the pile region or inside a detection's box."""
+
+    STRIDE = 2
+
+    def __init__(self, frame: RGBDFrame, max_height: float) -> None:
+        cam, valid, _ = camera_points_grid(frame, self.STRIDE)
+        self.base = to_base(frame, cam)
+        self.mask = valid & (self.base[..., 2] > max_height)
+
+    def count_in_region(self, lo: list[float], hi: list[float]) -> int:
+        x, y = self.base[..., 0], self.base[..., 1]
+        return int((self.mask & (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1])).sum())
+
+    def count_in_box(self, box_xyxy: tuple) -> int:
+        x1, y1, x2, y2 = (max(0.0, c) for c in box_xyxy)
+        s = self.STRIDE
+        return int(self.mask[int(np.ceil(y1 / s)) : int(y2 // s) + 1, int(np.ceil(x1 / s)) : int(x2 // s) + 1].sum())

@@ -132,15 +132,22 @@ def test_select_target_deadlock_highest_breaks_only_a_contradiction():
     ]
 
 
-def test_select_target_after_set_back_highest_breaks_a_stall_on_set_back_objects():
-    # Three separate boxes (tops 4, 9, 3 cm): 0 "rests on" 1 and 2 "rests on" 0, so only 2 is free, and a test
-    # lift has set 2 back. Nothing else may go, and waiting changes nothing.
+STALL_ATTRS = {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "rule": "uncovered", "prefer": "height",
+               "deadlock": "highest"}
+
+
+def _three_boxes_one_free():
+    """Three separate boxes (tops 4, 9, 3 cm): 0 "rests on" 1 and 2 "rests on" 0, so only 2 is free. Returns the
+    detections, that graph and the frame."""
     boxes = [(0.0, -0.50, 0.02, 0.02, 0.04), (-0.10, -0.45, 0.02, 0.02, 0.09), (0.10, -0.45, 0.02, 0.02, 0.03)]
     dets = [Detection(pixel_box(*b), "box", 0.9, k) for k, b in enumerate(boxes)]
-    chain = StackGraph(dets, np.array([[0, 0.9, 0], [0, 0, 0], [0.9, 0, 0]]))
-    frame = frame_with_boxes(boxes)
-    attrs = {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "rule": "uncovered", "prefer": "height",
-             "deadlock": "highest"}
+    return dets, StackGraph(dets, np.array([[0, 0.9, 0], [0, 0, 0], [0.9, 0, 0]])), frame_with_boxes(boxes)
+
+
+def test_select_target_after_set_back_highest_breaks_a_stall_on_set_back_objects():
+    # Only 2 is free, and a test lift has set it back. Nothing else may go, and waiting changes nothing.
+    dets, chain, frame = _three_boxes_one_free()
+    attrs = STALL_ATTRS
     decisions: list[dict] = []
 
     def select(graph, after_set_back, set_back, **entries):
@@ -173,14 +180,10 @@ def test_select_target_after_set_back_highest_breaks_a_stall_on_set_back_objects
 
 
 def test_select_target_after_no_plan_highest_takes_another_when_no_free_object_planned():
-    # Three separate boxes (tops 4, 9, 3 cm): 0 "rests on" 1 and 2 "rests on" 0, so only 2 is free, and the tree's
-    # passes have tried it on this frame without a grasp that planned (pile 3,300,922's stall).
-    boxes = [(0.0, -0.50, 0.02, 0.02, 0.04), (-0.10, -0.45, 0.02, 0.02, 0.09), (0.10, -0.45, 0.02, 0.02, 0.03)]
-    dets = [Detection(pixel_box(*b), "box", 0.9, k) for k, b in enumerate(boxes)]
-    chain = StackGraph(dets, np.array([[0, 0.9, 0], [0, 0, 0], [0.9, 0, 0]]))
-    frame = frame_with_boxes(boxes)
-    attrs = {"graph": "{graph}", "frame": "{frame}", "target": "{target}", "rule": "uncovered", "prefer": "height",
-             "deadlock": "highest"}
+    # Only 2 is free, and the tree's passes have tried it on this frame without a grasp that planned (pile
+    # 3,300,922's stall).
+    dets, chain, frame = _three_boxes_one_free()
+    attrs = STALL_ATTRS
     decisions: list[dict] = []
 
     def select(after_no_plan, tried, set_back=()):
