@@ -17,6 +17,7 @@ from executive.grasp_geometry import (
 )
 from executive.nodes.attempts import remember, tried_on
 from executive.nodes.verify import box_iou
+from executive.on_face import standing_on_face
 from perception.duplicates import SAME_OBJECT_IOU
 from perception.reasoning import GRASP_RANKS, select_grasp
 from perception.types import GraspRect, StackGraph
@@ -140,7 +141,10 @@ class ComputeGraspPose(Node):
         "the pads by those distances, on the same top face; with square, a closing axis a little off the sides of "
         "the box under the centre is first turned square to them; with recentre, a rectangle that closes across an "
         "elongated box (a book, a bar) more than that far from its middle is first tried moved along it to the "
-        "middle. FAILURE when no grasp fits."
+        "middle; with clear_face > 0, FAILURE when something stands on the top face under the rectangle's centre "
+        "(a patch of that many pixels more than 1 cm above it, inside its footprint seen from above) where no other "
+        "detection's box lies: GrRN missed it, and at the test lift the hand would hide it from the camera. FAILURE "
+        "when no grasp fits."
     )
     PORTS = (
         InputPort("grasp", GraspRect, description="the chosen rectangle"),
@@ -202,6 +206,21 @@ class ComputeGraspPose(Node):
             description="FAILURE instead of a leaning grasp (see lean), so that the tree can try the other candidates "
             "first and come back to this one in a later pass",
         ),
+        InputPort(
+            "clear_face",
+            int,
+            default=0,
+            description="FAILURE when a patch of this many depth pixels stands more than 1 cm above the top face under "
+            "the rectangle's centre, inside the face's footprint seen from above and in no other detection's box: "
+            "something GrRN missed lies on the object, between the fingers (executive/on_face.py); 0: not checked",
+        ),
+        InputPort(
+            "clear_face_except",
+            "list[str]",
+            default="duck",
+            description="targets of these labels are not checked by clear_face: their own top stands above the face "
+            "under the rectangle (a duck's head over its back)",
+        ),
         OutputPort("grasp_pose", Pose, description="end-effector pose at the grasp"),
         OutputPort("opening", float, description="finger opening for the approach (m)", default="{opening}"),
     )
@@ -229,6 +248,9 @@ class ComputeGraspPose(Node):
         shifts = values.get("shifts", [])
         if isinstance(shifts, list) and any(not 0.0 < d <= MAX_SHIFT_M for d in shifts):
             problems.append(f"port 'shifts': expected metres in (0, {MAX_SHIFT_M:g}], got {shifts}")
+        clear_face = values.get("clear_face", 0)
+        if isinstance(clear_face, int) and clear_face < 0:
+            problems.append(f"port 'clear_face': expected a pixel count ≥ 0 (0: not checked), got {clear_face}")
         return problems
 
     def _rests_on_something(self) -> bool:
@@ -238,11 +260,37 @@ class ComputeGraspPose(Node):
         row = graph.adjacency[target] if 0 <= target < len(graph.detections) else []
         return any(p > self.get_input("support_threshold") for j, p in enumerate(row) if j != target)
 
+    def _lying_on_face(self, rect: GraspRect, frame: RGBDFrame) -> str | None:
+        """Why the rectangle is refused under clear_face, or None: a patch stands on the face under its centre where
+        no other detection's box lies (GrRN saw nothing there), on a target not labelled one of clear_face_except."""
+        clear_face = self.get_input("clear_face")
+        if clear_face <= 0:
+            return None
+        graph = self.get_input("graph") if self.has_input("graph") else None
+        target = self.get_input("target") if self.has_input("target") else None
+        known = graph is not None and target is not None and 0 <= target < len(graph.detections)
+        if known and graph.detections[target].label in self.get_input("clear_face_except"):
+            return None
+        on = standing_on_face(frame, rect.cx, rect.cy)
+        if on is None or on.patch_pixels < clear_face:
+            return None
+        u, v = on.patch_center_uv
+        others = [d.box_xyxy for k, d in enumerate(graph.detections) if k != target] if known else []
+        if any(x1 <= u <= x2 and y1 <= v <= y2 for x1, y1, x2, y2 in others):
+            return None  # a detected object stands there: GrRN's relations and the rise rule decide about it
+        return (f"{on.patch_pixels} px around {on.patch_center_uv} stand up to {on.height_m * 1000:.0f} mm above the "
+                "top face under the rectangle, where nothing else was detected: something lies on it (clear_face)")
+
     def update(self) -> Status:
+        rect, frame = self.get_input("grasp"), self.get_input("frame")
+        lying_on = self._lying_on_face(rect, frame)
+        if lying_on:
+            self.feedback_message = lying_on
+            return Status.FAILURE
         shallow = self._rests_on_something()
         g = grasp_pose_from_rect(
-            self.get_input("grasp"),
-            self.get_input("frame"),
+            rect,
+            frame,
             shallow=shallow,
             widen_m=self.get_input("widen"),
             turns_deg=tuple(self.get_input("turns")),
