@@ -1,12 +1,12 @@
 """What stands on the top face the pads would close under, seen in the round's depth image before the arm moves.
 
-GrRN misses objects that lie on others, and the test lift (executive/lift_check.py) cannot always catch them:
-what lies on the target's top face lies between the fingers and under the palm, and at the test lift the hand
-hides it from the fixed camera. In the forty-sixth session's re-runs of the learned tree (piles 3,301,014 and
-3,300,973) a small plate on a book and an object on another book were each hidden that way (450 and 454 pixels
-above the face, every one behind the hand at the test lift), the check saw nothing rise, and the lift carried them
-to the tray. The round's frame shows them plainly: points of the face's footprint, seen from above, standing
-higher than the face. The face is the one the test lift's check uses (`top_face_mask(sloped=True)` from the
+GrRN misses objects that lie on others, and the test lift (executive/lift_check.py) cannot always catch them: what
+lies on the target's top face lies between the fingers and under the palm, and at the test lift the hand hides it
+from the fixed camera. In the forty-sixth session's re-runs of the learned tree (piles 3,301,014 and 3,300,973) a
+small plate on a book and an object on another book were each hidden that way (450 and 454 of their pixels stood
+over the book's top face, every one behind the hand at the test lift), the check saw nothing rise, and the lift
+carried them to the tray. The round's frame shows them plainly: points of the face's footprint, seen from above,
+standing higher than the face. The face is the one the test lift's check uses (`top_face_mask(sloped=True)` from the
 rectangle's centre, executive/top_face.py), its footprint filled across the hole that what stands on it leaves.
 """
 
