@@ -117,9 +117,12 @@ def hand_mask(points_base: np.ndarray, T_base_ee: np.ndarray, geometry: GripperG
     )
 
 
-def near_footprint(points_base: np.ndarray, valid: np.ndarray, face: np.ndarray, margin_m: float) -> np.ndarray:
+def near_footprint(
+    points_base: np.ndarray, valid: np.ndarray, face: np.ndarray, margin_m: float, filled: bool = False
+) -> np.ndarray:
     """The pixels whose points (H, W, 3, base frame) lie within margin_m of the face's points seen from above
-    (horizontal distance, on a FOOTPRINT_CELL_M grid)."""
+    (horizontal distance, on a FOOTPRINT_CELL_M grid); filled: of the convex hull of those points instead, across the
+    hole that what stands on the face leaves in it (executive/on_face.py)."""
     face_xy = points_base[face & valid][:, :2]
     near = np.zeros(face.shape, bool)
     if face_xy.size == 0:
@@ -129,6 +132,8 @@ def near_footprint(points_base: np.ndarray, valid: np.ndarray, face: np.ndarray,
     ij = np.floor((face_xy - origin) / FOOTPRINT_CELL_M).astype(int)
     grid = np.zeros((ij[:, 1].max() + cells + 2, ij[:, 0].max() + cells + 2), np.uint8)
     grid[ij[:, 1], ij[:, 0]] = 1
+    if filled:
+        cv2.fillConvexPoly(grid, cv2.convexHull(ij.astype(np.int32).reshape(-1, 1, 2)), 1)
     grid = cv2.dilate(grid, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * cells + 1, 2 * cells + 1)))
     q = np.floor((points_base[..., :2] - origin) / FOOTPRINT_CELL_M).astype(int)
     inside = valid & (q[..., 0] >= 0) & (q[..., 0] < grid.shape[1]) & (q[..., 1] >= 0) & (q[..., 1] < grid.shape[0])
@@ -222,15 +227,15 @@ def check_lift(
     rise = p2[..., 2] - p1[..., 2]
     rose = compared & (rise >= min_rise) & (rise <= max_rise)
     sunk = compared & (-rise >= min_rise) & (-rise <= max_rise) & (p2[..., 2] >= SUNK_FLOOR_M)
-    rose_px, rose_uv, rose_m = _largest_patch(rose, rise)
-    sunk_px, sunk_uv, sunk_m = _largest_patch(sunk, -rise, max_median=SUNK_MAX_MEDIAN_M)
+    rose_px, rose_uv, rose_m = largest_patch(rose, rise)
+    sunk_px, sunk_uv, sunk_m = largest_patch(sunk, -rise, max_median=SUNK_MAX_MEDIAN_M)
     return LiftCheck(
         patch_pixels=rose_px, patch_center_uv=rose_uv, patch_rise_m=rose_m, compared_pixels=int(compared.sum()),
         sunk_pixels=sunk_px, sunk_center_uv=sunk_uv, sunk_m=sunk_m,
     )
 
 
-def _largest_patch(
+def largest_patch(
     mask: np.ndarray, amount: np.ndarray, max_median: float = np.inf
 ) -> tuple[int, tuple[int, int] | None, float]:
     """The largest 4-connected patch of the mask whose median amount is at most max_median: its size, centre

@@ -14,11 +14,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from executive.depth_points import camera_points_grid, to_base
-from executive.lift_check import ABOVE_FACE_M, FOOTPRINT_CELL_M
+from executive.lift_check import ABOVE_FACE_M, largest_patch, near_footprint
 from executive.top_face import top_face_mask
 from robot.types import RGBDFrame
 
@@ -43,29 +42,6 @@ def standing_on_face(frame: RGBDFrame, u: float, v: float) -> OnFace | None:
     if not (face & valid).any():
         return None
     top = float(np.percentile(points[..., 2][face & valid], 98))
-    above = valid & (points[..., 2] > top + ABOVE_FACE_M) & filled_footprint(points, valid, face)
-    count, labels, stats, centroids = cv2.connectedComponentsWithStats(above.astype(np.uint8), connectivity=4)
-    if count <= 1:
-        return OnFace(0, None, 0.0)
-    biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    cu, cv_ = centroids[biggest]
-    height = float(points[..., 2][labels == biggest].max()) - top
-    return OnFace(int(stats[biggest, cv2.CC_STAT_AREA]), (int(round(cu)), int(round(cv_))), height)
-
-
-def filled_footprint(points_base: np.ndarray, valid: np.ndarray, face: np.ndarray) -> np.ndarray:
-    """The pixels whose points (H, W, 3, base frame) lie, seen from above, inside the convex hull of the face's
-    points (on a FOOTPRINT_CELL_M grid): the face's own footprint and the hole in it where something stands on it
-    and hides it from the camera."""
-    face_xy = points_base[face & valid][:, :2]
-    inside = np.zeros(face.shape, bool)
-    if len(face_xy) < 3:
-        return inside
-    origin = face_xy.min(axis=0) - FOOTPRINT_CELL_M
-    ij = np.floor((face_xy - origin) / FOOTPRINT_CELL_M).astype(np.int32)
-    grid = np.zeros((ij[:, 1].max() + 2, ij[:, 0].max() + 2), np.uint8)
-    cv2.fillConvexPoly(grid, cv2.convexHull(ij.reshape(-1, 1, 2)), 1)
-    q = np.floor((points_base[..., :2] - origin) / FOOTPRINT_CELL_M).astype(int)
-    ok = valid & (q[..., 0] >= 0) & (q[..., 0] < grid.shape[1]) & (q[..., 1] >= 0) & (q[..., 1] < grid.shape[0])
-    inside[ok] = grid[q[..., 1][ok], q[..., 0][ok]] > 0
-    return inside
+    above = valid & (points[..., 2] > top + ABOVE_FACE_M) & near_footprint(points, valid, face, 0.0, filled=True)
+    pixels, center_uv, height = largest_patch(above, points[..., 2] - top)
+    return OnFace(pixels, center_uv, height)
